@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(foresight VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Planning paths on grids among moving obstacles")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(FORESIGHT_TOP_LEVEL ON)
+else()
+  set(FORESIGHT_TOP_LEVEL OFF)
+endif()
+option(FORESIGHT_TESTS "Build the tests" ${FORESIGHT_TOP_LEVEL})
+option(FORESIGHT_BENCHMARKS "Build the Google Benchmarks" ${FORESIGHT_TOP_LEVEL})
+option(FORESIGHT_WERROR "Treat warnings as errors (CI)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for every target of ours.
+add_library(foresight_warnings INTERFACE)
+target_compile_options(foresight_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${FORESIGHT_WERROR}>:-Werror>)
+
+# Version and host recorded with every result.
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE FORESIGHT_GIT OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE _git_rc)
+if(NOT _git_rc EQUAL 0)
+  set(FORESIGHT_GIT "unknown")
+endif()
+
+add_subdirectory(core)
+add_subdirectory(worlds)
+add_subdirectory(estimators)
+add_subdirectory(planners)
+add_subdirectory(experiments)
+
+if(FORESIGHT_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

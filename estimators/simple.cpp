@@ -1,0 +1,76 @@
+#include "estimators/simple.hpp"
+
+#include <stdexcept>
+
+#include "estimators/ukf.hpp"
+
+namespace foresight::estimators {
+
+void LastObservation::reset(const EstimatorSetup& setup) {
+  setup_ = setup;
+  last_.assign(static_cast<size_t>(setup.count), Vec2::Zero());
+  seen_.assign(static_cast<size_t>(setup.count), 0);
+  status_ = {};
+}
+
+void LastObservation::step(int, std::span<const Measurement> zs, const TruthWindow*) {
+  for (const auto& m : zs) {
+    if (m.id < 0 || m.id >= setup_.count || !m.z.allFinite()) {
+      ++status_.rejected;
+      continue;
+    }
+    last_[static_cast<size_t>(m.id)] = m.z;
+    seen_[static_cast<size_t>(m.id)] = 1;
+  }
+}
+
+void LastObservation::forecast(int horizon, Forecast& out) const {
+  out.reset(0, setup_.count, horizon);
+  const double r2 = std::max(setup_.measurement_std * setup_.measurement_std, 1e-12);
+  const Mat2 R = Mat2::Identity() * r2;
+  for (int i = 0; i < setup_.count; ++i) {
+    const auto ui = static_cast<size_t>(i);
+    out.set_valid(i, seen_[ui] != 0);
+    if (!seen_[ui]) continue;
+    for (int k = 0; k <= horizon; ++k) {
+      out.mean(k, i) = last_[ui];
+      out.cov(k, i) = R;
+    }
+  }
+}
+
+void Oracle::forecast(int horizon, Forecast& out) const {
+  out.reset(0, count_, horizon);
+  if (truth_ == nullptr || truth_->horizon < horizon || truth_->count != count_) {
+    // The runner promised a window; without one the oracle knows nothing.
+    for (int i = 0; i < count_; ++i) out.set_valid(i, false);
+    return;
+  }
+  const Mat2 C = Mat2::Identity() * (std_ * std_);
+  for (int i = 0; i < count_; ++i)
+    for (int k = 0; k <= horizon; ++k) {
+      out.mean(k, i) = truth_->at(k, i);
+      out.cov(k, i) = C;
+    }
+}
+
+void register_plugins(Registry<Estimator>& r) {
+  r.add("last_observation", "last measurement, zero velocity: the classic A* baseline's knowledge",
+        {}, [](const Params&) { return std::make_unique<LastObservation>(); });
+  r.add("ukf", "unscented Kalman filter, constant velocity with border reflection (paper 2.2)",
+        UkfBank::params(), [](const Params& p) {
+          UkfSettings s;
+          s.q = p.number("q");
+          s.alpha = p.number("alpha");
+          s.beta = p.number("beta");
+          s.kappa = p.number("kappa");
+          s.v0 = p.number("v0");
+          s.linear_shortcut = p.boolean("linear_shortcut");
+          return std::make_unique<UkfBank>(s);
+        });
+  r.add("oracle", "the true future positions: an upper bound for any filter",
+        {param::number("std", 0.05, 1e-6, 10.0, "std of the reported covariance, cells")},
+        [](const Params& p) { return std::make_unique<Oracle>(p.number("std")); });
+}
+
+}  // namespace foresight::estimators

@@ -1,0 +1,45 @@
+// Two reference estimators that bracket the UKF.
+//
+// `last_observation`: what the classic A* baseline knows. The belief is the
+// last measurement with zero velocity; its forecast stays at that position
+// with covariance r^2 I at every tick ahead.
+//
+// `oracle`: the true future positions (an upper bound on any filter), with
+// a tiny covariance `std`^2 I, so a Mahalanobis gate covers the true cell.
+#pragma once
+
+#include <vector>
+
+#include "estimators/estimator.hpp"
+
+namespace foresight::estimators {
+
+class LastObservation final : public Estimator {
+ public:
+  void reset(const EstimatorSetup& setup) override;
+  void step(int tick, std::span<const Measurement> z, const TruthWindow*) override;
+  void forecast(int horizon, Forecast& out) const override;
+  EstimatorStatus status() const override { return status_; }
+
+ private:
+  EstimatorSetup setup_;
+  std::vector<Vec2> last_;
+  std::vector<unsigned char> seen_;
+  EstimatorStatus status_;
+};
+
+class Oracle final : public Estimator {
+ public:
+  explicit Oracle(double std) : std_(std) {}
+  EstimatorCapabilities capabilities() const override { return {.needs_truth = true}; }
+  void reset(const EstimatorSetup& setup) override { count_ = setup.count; }
+  void step(int, std::span<const Measurement>, const TruthWindow* truth) override { truth_ = truth; }
+  void forecast(int horizon, Forecast& out) const override;
+
+ private:
+  double std_;
+  int count_ = 0;
+  const TruthWindow* truth_ = nullptr;
+};
+
+}  // namespace foresight::estimators

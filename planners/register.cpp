@@ -1,0 +1,43 @@
+#include "planners/astar.hpp"
+#include "planners/replan.hpp"
+#include "planners/risk_models.hpp"
+
+namespace foresight::planners {
+
+namespace {
+ParamSpecs gate_params(int horizon) {
+  return {
+      param::integer("horizon", horizon, 0, 10000, "forecast ticks used, H"),
+      param::number("gate_probability", 0.95, 1e-6, 1.0 - 1e-12,
+                    "probability mass inside the Mahalanobis gate (chi-square, 2 dof)"),
+      param::integer("max_radius", 10, 0, 1000, "largest gate half-width, cells"),
+  };
+}
+}  // namespace
+
+void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
+                      Registry<ReplanPolicy>& policies) {
+  planners.add("astar", "A* with Manhattan/octile heuristic, ties to larger g (paper 2.1)", {},
+               [](const Params&) { return std::make_unique<AStar>(); });
+
+  risks.add("snapshot", "current estimated cells are blocked (the classic A* baseline)", {},
+            [](const Params&) { return std::make_unique<SnapshotRisk>(); });
+  risks.add("swept", "cells inside a gate of any predicted position over the horizon are blocked",
+            gate_params(10), [](const Params& p) { return std::make_unique<SweptRisk>(p); });
+  ParamSpecs arrival = gate_params(10);
+  arrival.push_back(param::boolean("swap_guard", true,
+                                   "layer g also holds tick g-1's gates (avoids swaps)"));
+  arrival.push_back(param::choice("beyond", "free", {"free", "last"},
+                                  "beyond the horizon: no dynamic obstacles, or the last layer"));
+  risks.add("arrival_time",
+            "a cell reached after g moves is judged against the forecast at t0+g (paper's UKF-A*)",
+            arrival, [](const Params& p) { return std::make_unique<ArrivalTimeRisk>(p); });
+
+  policies.add("every_tick", "plan at every tick", {},
+               [](const Params&) { return std::make_unique<EveryTick>(); });
+  policies.add("on_conflict", "plan when the next cells of the plan are predicted blocked",
+               {param::integer("lookahead", 3, 1, 10000, "cells of the plan checked ahead")},
+               [](const Params& p) { return std::make_unique<OnConflict>(int(p.integer("lookahead"))); });
+}
+
+}  // namespace foresight::planners

@@ -1,0 +1,45 @@
+#include "planners/risk_models.hpp"
+
+namespace foresight::planners {
+
+void SnapshotRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
+  out.reset(grid, 1);
+  for (int i = 0; i < f.count(); ++i) {
+    if (!f.valid(i)) continue;
+    const Cell c = cell_of(f.mean(0, i));
+    if (grid.in_bounds(c)) out.block(grid.index(c), 0);
+  }
+}
+
+SweptRisk::SweptRisk(const Params& p)
+    : horizon_(int(p.integer("horizon"))), gamma_(chi2_2dof(p.number("gate_probability"))),
+      max_radius_(int(p.integer("max_radius"))) {}
+
+void SweptRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
+  out.reset(grid, 1);
+  const int h = std::min(horizon_, f.horizon());
+  for (int i = 0; i < f.count(); ++i) {
+    if (!f.valid(i)) continue;
+    for (int k = 0; k <= h; ++k) out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, 0);
+  }
+}
+
+ArrivalTimeRisk::ArrivalTimeRisk(const Params& p)
+    : horizon_(int(p.integer("horizon"))), gamma_(chi2_2dof(p.number("gate_probability"))),
+      max_radius_(int(p.integer("max_radius"))), swap_guard_(p.boolean("swap_guard")),
+      beyond_last_(p.string("beyond") == "last") {}
+
+void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
+  const int h = std::min(horizon_, f.horizon());
+  // Layers 0..h, plus a static-only layer h+1 for "beyond the horizon is free".
+  out.reset(grid, beyond_last_ ? h + 1 : h + 2);
+  for (int i = 0; i < f.count(); ++i) {
+    if (!f.valid(i)) continue;
+    for (int k = 0; k <= h; ++k) {
+      out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k);
+      if (swap_guard_ && k + 1 <= h) out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k + 1);
+    }
+  }
+}
+
+}  // namespace foresight::planners

@@ -1,0 +1,101 @@
+// The world: the truth of one trial (DESIGN.md §1).
+//
+// A World holds the static grid, the start and goal, and the dynamic
+// obstacles with their motion model. It advances one tick at a time and
+// knows nothing of estimators or planners. A world is a pure function of the
+// generator's parameters and its random stream.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "core/grid.hpp"
+#include "core/measurement.hpp"
+#include "core/params.hpp"
+#include "core/random.hpp"
+#include "core/registry.hpp"
+
+namespace foresight::worlds {
+
+/// A dynamic obstacle: continuous position and velocity, in cells and cells per tick.
+struct Obstacle {
+  Vec2 p = Vec2::Zero();
+  Vec2 v = Vec2::Zero();
+};
+
+/// How dynamic obstacles are placed and how they move (registry kind "motion").
+class ObstacleMotion {
+ public:
+  virtual ~ObstacleMotion() = default;
+  /// How many obstacles this model places.
+  virtual int count() const = 0;
+  /// Places count() obstacles on `grid`, never on `start` or `goal`.
+  /// Throws InputError when they do not fit.
+  virtual void place(const Grid& grid, Cell start, Cell goal, Rng& rng,
+                     std::vector<Obstacle>& out) const = 0;
+  /// Advances every obstacle by one tick. Deterministic.
+  virtual void step(const Grid& grid, std::vector<Obstacle>& obstacles) const = 0;
+};
+
+/// The truth of one trial.
+class World {
+ public:
+  World(Grid grid, Cell start, Cell goal, std::shared_ptr<const ObstacleMotion> motion,
+        std::vector<Obstacle> obstacles)
+      : grid_(std::move(grid)), start_(start), goal_(goal), motion_(std::move(motion)),
+        obstacles_(std::move(obstacles)) {}
+
+  const Grid& grid() const { return grid_; }
+  Cell start() const { return start_; }
+  Cell goal() const { return goal_; }
+  int tick() const { return tick_; }
+  const std::vector<Obstacle>& obstacles() const { return obstacles_; }
+
+  /// Advances the obstacles one tick.
+  void step() {
+    if (motion_) motion_->step(grid_, obstacles_);
+    ++tick_;
+  }
+
+  /// The next `horizon` ticks of truth, from a copy (for the oracle estimator).
+  void truth_window(int horizon, TruthWindow& out) const;
+
+ private:
+  Grid grid_;
+  Cell start_;
+  Cell goal_;
+  std::shared_ptr<const ObstacleMotion> motion_;
+  std::vector<Obstacle> obstacles_;
+  int tick_ = 0;
+};
+
+/// Makes worlds (registry kind "world").
+class WorldGenerator {
+ public:
+  virtual ~WorldGenerator() = default;
+  /// Builds the world of one trial from its random stream. Throws InputError
+  /// for an impossible world (more obstacles than cells, start on an obstacle).
+  virtual World generate(Rng& rng) const = 0;
+};
+
+/// Turns the truth into measurements (registry kind "sensor").
+class Sensor {
+ public:
+  virtual ~Sensor() = default;
+  /// Measures every obstacle at the world's current tick. The draws made do
+  /// not depend on `robot`, so every method of a trial sees the same noise.
+  virtual void measure(const World& world, Cell robot, Rng& rng,
+                       std::vector<Measurement>& out) const = 0;
+  /// Standard deviation of the position noise per axis (cells), for the filters.
+  virtual double noise_std() const = 0;
+};
+
+/// Registers this folder's plugins: worlds, obstacle motions and sensors.
+void register_plugins(Registry<WorldGenerator>& worlds, Registry<ObstacleMotion>& motions,
+                      Registry<Sensor>& sensors);
+
+/// True when a 4- or 8-connected path (no corner cutting) joins start and
+/// goal through free cells: a breadth-first search.
+bool connected(const Grid& grid, Cell start, Cell goal);
+
+}  // namespace foresight::worlds
