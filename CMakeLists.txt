@@ -27,7 +27,9 @@ find_package(Threads REQUIRED)
 
 # Warnings for every target of ours.
 add_library(foresight_warnings INTERFACE)
+# -Wno-restrict: GCC 12 false positives inside std::string (GCC PR 105651).
 target_compile_options(foresight_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                        $<$<BOOL:${FORESIGHT_WERROR}>:-Werror>)
 
 # Version and host recorded with every result.

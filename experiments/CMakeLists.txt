@@ -1,1 +1,12 @@
+add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp)
+add_library(foresight::experiments ALIAS foresight_experiments)
+target_link_libraries(foresight_experiments
+  PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
+         SQLite::SQLite3 Threads::Threads
+  PRIVATE foresight_warnings)
+configure_file(version.hpp.in ${PROJECT_BINARY_DIR}/generated/foresight_version.hpp @ONLY)
+target_include_directories(foresight_experiments PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
+add_executable(foresight main.cpp)
+target_link_libraries(foresight PRIVATE foresight::experiments Boost::program_options foresight_warnings)
+set_target_properties(foresight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,195 @@
+// The foresight command line (DESIGN.md §4).
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include <boost/program_options.hpp>
+
+#include "core/error.hpp"
+#include "experiments/plugins.hpp"
+#include "experiments/recorder.hpp"
+#include "experiments/run.hpp"
+#include "experiments/spec.hpp"
+#include "experiments/summary.hpp"
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+using namespace foresight;
+using namespace foresight::experiments;
+
+namespace {
+
+const char* kUsage =
+    "usage: foresight COMMAND ...\n"
+    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
+    "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
+    "  list [--json | --markdown]\n"
+    "Run 'foresight COMMAND --help' for a command's options.\n";
+
+struct Usage : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
+                        const po::positional_options_description& pos) {
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(opts).positional(pos).run(), vm);
+  po::notify(vm);
+  return vm;
+}
+
+void write_file_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out) throw InputError(tmp.string(), "cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+int cmd_list(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight list");
+  opts.add_options()("help,h", "this help")("json", "machine-readable output")(
+      "markdown", "the experiment-file reference of docs/experiments.md");
+  auto vm = parse(args, opts, {});
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (vm.count("json")) std::cout << list_json(plugins).dump(2) << "\n";
+  else if (vm.count("markdown")) std::cout << reference_markdown(plugins);
+  else std::cout << list_text(plugins);
+  return 0;
+}
+
+void experiment_options(po::options_description& opts) {
+  opts.add_options()("help,h", "this help")("experiment", po::value<std::string>(),
+                                            "experiment file (JSON)")(
+      "trials", po::value<int>(), "trials per configuration (overrides the file)")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "override a value: /json/pointer=value (repeatable)");
+}
+
+ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins) {
+  if (!vm.count("experiment")) throw Usage("missing the experiment file");
+  Overrides ov;
+  if (vm.count("trials")) {
+    ov.trials = vm["trials"].as<int>();
+    if (ov.trials < 1) throw InputError("--trials", "expected a positive number of trials");
+  }
+  if (vm.count("set")) ov.sets = vm["set"].as<std::vector<std::string>>();
+  ExperimentSpec spec = load_experiment(vm["experiment"].as<std::string>(), ov, plugins);
+  check_runnable(spec, plugins);
+  return spec;
+}
+
+int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight validate");
+  experiment_options(opts);
+  po::positional_options_description pos;
+  pos.add("experiment", 1);
+  auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const ExperimentSpec spec = load(vm, plugins);
+  const long long runs = static_cast<long long>(spec.configs.size()) * spec.trials *
+                         static_cast<long long>(spec.methods.size());
+  std::cout << spec.file << ": ok: " << spec.configs.size() << " configuration(s) x "
+            << spec.methods.size() << " method(s) x " << spec.trials << " trial(s) = " << runs
+            << " runs\n";
+  for (const auto& c : spec.configs) std::cout << "  [" << c.index << "] " << c.label << "\n";
+  return 0;
+}
+
+int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const std::string& command) {
+  po::options_description opts("foresight run");
+  experiment_options(opts);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  opts.add_options()("out,o", po::value<std::string>(), "results directory")(
+      "jobs,j", po::value<int>()->default_value(cores), "worker threads")(
+      "force", "overwrite an existing results database")("quiet,q", "no progress output");
+  po::positional_options_description pos;
+  pos.add("experiment", 1);
+  auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  const ExperimentSpec spec = load(vm, plugins);
+  if (!vm.count("out")) throw Usage("missing --out DIR");
+  const int jobs = vm["jobs"].as<int>();
+  if (jobs < 1) throw InputError("--jobs", "expected at least 1 job");
+
+  // Check the output before writing anything.
+  const fs::path out = vm["out"].as<std::string>();
+  const fs::path db = out / "results.db";
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw InputError(out.string(), "--out exists and is not a directory");
+  if (fs::exists(db, ec) && !vm.count("force"))
+    throw InputError(db.string(), "a results database is already there; pass --force to overwrite it");
+  if (!fs::exists(out, ec)) {
+    fs::create_directories(out, ec);
+    if (ec) throw InputError(out.string(), "cannot create the results directory: " + ec.message());
+  }
+  if (::access(out.c_str(), W_OK) != 0)
+    throw InputError(out.string(), "the results directory is not writable");
+  for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "summary.json", "summary.md"})
+    fs::remove(out / f, ec);
+
+  std::vector<TrialResult> results;
+  {
+    Recorder recorder(db.string(), spec, command);
+    ProgressReporter reporter(::isatty(STDERR_FILENO) != 0);
+    ProgressFn progress;
+    if (!vm.count("quiet")) progress = [&](long long d, long long t) { reporter(d, t); };
+    results = run_experiment(plugins, spec, jobs, &recorder, progress);
+  }
+  const json summary = summarize(spec, results);
+  const std::string md = summary_markdown(spec, summary);
+  write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
+  write_file_atomic(out / "summary.md", md);
+  std::cout << md;
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  try {
+    if (argc < 2) throw Usage("missing a command");
+    const std::string cmd = argv[1];
+    std::vector<std::string> args(argv + 2, argv + argc);
+    Plugins plugins;
+    register_builtin(plugins);
+    if (cmd == "run") return cmd_run(args, plugins, command);
+    if (cmd == "validate") return cmd_validate(args, plugins);
+    if (cmd == "list") return cmd_list(args, plugins);
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+      std::cout << kUsage;
+      return 0;
+    }
+    throw Usage("unknown command '" + cmd + "'");
+  } catch (const Usage& e) {
+    std::cerr << "foresight: " << e.what() << "\n" << kUsage;
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "foresight: " << e.what() << "\n";
+    return 2;
+  } catch (const po::error& e) {
+    std::cerr << "foresight: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "foresight: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,43 @@
+// Every registry of the program, filled by the folders' registration
+// functions. Only experiments/ sees all folders; a test or a user program can
+// add plugins to a Plugins value without touching core/ or the folders.
+#pragma once
+
+#include "core/registry.hpp"
+#include "estimators/estimator.hpp"
+#include "planners/planner.hpp"
+#include "planners/risk.hpp"
+#include "worlds/world.hpp"
+
+namespace foresight::experiments {
+
+struct Plugins {
+  Registry<worlds::WorldGenerator> worlds{"world"};
+  Registry<worlds::ObstacleMotion> motions{"motion"};
+  Registry<worlds::Sensor> sensors{"sensor"};
+  Registry<estimators::Estimator> estimators{"estimator"};
+  Registry<planners::RiskModel> risks{"risk"};
+  Registry<planners::Planner> planners{"planner"};
+  Registry<planners::ReplanPolicy> policies{"replan"};
+
+  Plugins() = default;
+  Plugins(const Plugins&) = delete;  // factories capture registries by reference
+  Plugins& operator=(const Plugins&) = delete;
+
+  /// The tables, in the order `foresight list` prints them.
+  std::vector<const PluginTable*> tables() const {
+    return {&worlds, &motions, &sensors, &estimators, &risks, &planners, &policies};
+  }
+  TableLookup lookup() const {
+    return [this](std::string_view kind) -> const PluginTable* {
+      for (const auto* t : tables())
+        if (t->kind() == kind) return t;
+      return nullptr;
+    };
+  }
+};
+
+/// Registers the built-in plugins of every folder into `p`.
+void register_builtin(Plugins& p);
+
+}  // namespace foresight::experiments

@@ -1,0 +1,205 @@
+#include "experiments/recorder.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <stdexcept>
+
+#include <sqlite3.h>
+
+#include "core/error.hpp"
+
+#include "foresight_version.hpp"
+
+namespace foresight::experiments {
+
+std::string version_string() { return FORESIGHT_VERSION; }
+
+std::string host_string() {
+  char name[256] = {0};
+  if (gethostname(name, sizeof name - 1) != 0) return "unknown";
+  return name;
+}
+
+namespace {
+const char* kSchema = R"sql(
+PRAGMA journal_mode=WAL;
+PRAGMA synchronous=NORMAL;
+CREATE TABLE experiment (id INTEGER PRIMARY KEY CHECK (id = 1), name TEXT, file TEXT, seed INTEGER,
+  trials INTEGER, digest TEXT, spec_json TEXT, version TEXT, host TEXT, started TEXT, command TEXT);
+CREATE TABLE configs (config INTEGER PRIMARY KEY, label TEXT, overrides_json TEXT, resolved_json TEXT);
+CREATE TABLE methods (method INTEGER PRIMARY KEY, label TEXT);
+CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
+  seed INTEGER, success INTEGER, failure TEXT, ticks INTEGER, path_length REAL, plans INTEGER,
+  planning_time_ms_total REAL, planning_time_ms_median REAL, expansions_total INTEGER,
+  estimation_time_ms REAL, risk_time_ms REAL, tracking_rmse REAL, min_clearance REAL,
+  filter_faults INTEGER, measurements_rejected INTEGER, plan_times_ms BLOB,
+  PRIMARY KEY (config, trial, method));
+)sql";
+
+std::string now_iso() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+}  // namespace
+
+void Recorder::exec(const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw std::runtime_error("sqlite: " + msg);
+  }
+}
+
+Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command) {
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path, "cannot create the results database: " + msg);
+  }
+  exec(kSchema);
+  exec("BEGIN");
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(db_,
+                     "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
+                     nullptr);
+  const std::string spec_json = spec.source.dump();
+  const std::string version = version_string(), host = host_string(), started = now_iso();
+  sqlite3_bind_text(st, 1, spec.name.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 2, spec.file.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st, 3, static_cast<sqlite3_int64>(spec.seed));
+  sqlite3_bind_int(st, 4, spec.trials);
+  sqlite3_bind_text(st, 5, spec.digest.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 6, spec_json.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 7, version.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 8, host.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 9, started.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 10, command.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_step(st);
+  sqlite3_finalize(st);
+  sqlite3_prepare_v2(db_, "INSERT INTO configs VALUES (?, ?, ?, ?)", -1, &st, nullptr);
+  for (const auto& c : spec.configs) {
+    const std::string o = c.overrides.dump(), r = c.resolved.dump();
+    sqlite3_bind_int(st, 1, c.index);
+    sqlite3_bind_text(st, 2, c.label.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 3, o.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 4, r.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_step(st);
+    sqlite3_reset(st);
+  }
+  sqlite3_finalize(st);
+  sqlite3_prepare_v2(db_, "INSERT INTO methods VALUES (?, ?)", -1, &st, nullptr);
+  for (size_t m = 0; m < spec.methods.size(); ++m) {
+    sqlite3_bind_int(st, 1, static_cast<int>(m));
+    sqlite3_bind_text(st, 2, spec.methods[m].c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_step(st);
+    sqlite3_reset(st);
+  }
+  sqlite3_finalize(st);
+  exec("COMMIT");
+  sqlite3_prepare_v2(db_,
+                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                     -1, &insert_, nullptr);
+}
+
+Recorder::~Recorder() {
+  sqlite3_finalize(insert_);
+  if (db_) sqlite3_close(db_);
+}
+
+void Recorder::add(const TrialResult& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  sqlite3_stmt* st = insert_;
+  int k = 1;
+  auto real = [&](double v) {
+    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
+    else sqlite3_bind_null(st, k++);
+  };
+  sqlite3_bind_int(st, k++, r.config);
+  sqlite3_bind_int(st, k++, r.trial);
+  sqlite3_bind_int(st, k++, r.method);
+  sqlite3_bind_int64(st, k++, static_cast<sqlite3_int64>(r.seed));
+  sqlite3_bind_int(st, k++, r.success ? 1 : 0);
+  if (r.success) sqlite3_bind_null(st, k++);
+  else sqlite3_bind_text(st, k++, r.failure.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int(st, k++, r.ticks);
+  real(r.path_length);
+  sqlite3_bind_int64(st, k++, r.plans);
+  real(r.planning_time_ms_total);
+  real(r.planning_time_ms_median);
+  sqlite3_bind_int64(st, k++, r.expansions_total);
+  real(r.estimation_time_ms);
+  real(r.risk_time_ms);
+  real(r.tracking_rmse);
+  real(r.min_clearance);
+  sqlite3_bind_int64(st, k++, r.filter_faults);
+  sqlite3_bind_int64(st, k++, r.measurements_rejected);
+  sqlite3_bind_blob(st, k++, r.plan_times_ms.data(),
+                    static_cast<int>(r.plan_times_ms.size() * sizeof(float)), SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(st);
+  sqlite3_reset(st);
+  sqlite3_clear_bindings(st);
+  if (rc != SQLITE_DONE) throw std::runtime_error(std::string("sqlite insert: ") + sqlite3_errmsg(db_));
+}
+
+std::vector<TrialResult> read_trials(const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    throw InputError(path, "cannot open the results database");
+  }
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, "SELECT * FROM trials ORDER BY config, trial, method", -1, &st,
+                         nullptr) != SQLITE_OK) {
+    std::string msg = sqlite3_errmsg(db);
+    sqlite3_close(db);
+    throw InputError(path, "not a foresight results database: " + msg);
+  }
+  std::vector<TrialResult> out;
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    TrialResult r;
+    int k = 0;
+    auto real = [&]() {
+      const int c = k++;
+      return sqlite3_column_type(st, c) == SQLITE_NULL ? std::nan("") : sqlite3_column_double(st, c);
+    };
+    r.config = sqlite3_column_int(st, k++);
+    r.trial = sqlite3_column_int(st, k++);
+    r.method = sqlite3_column_int(st, k++);
+    r.seed = static_cast<std::uint64_t>(sqlite3_column_int64(st, k++));
+    r.success = sqlite3_column_int(st, k++) != 0;
+    const unsigned char* f = sqlite3_column_text(st, k++);
+    r.failure = f ? reinterpret_cast<const char*>(f) : "";
+    r.ticks = sqlite3_column_int(st, k++);
+    r.path_length = real();
+    r.plans = sqlite3_column_int64(st, k++);
+    r.planning_time_ms_total = real();
+    r.planning_time_ms_median = real();
+    r.expansions_total = sqlite3_column_int64(st, k++);
+    r.estimation_time_ms = real();
+    r.risk_time_ms = real();
+    r.tracking_rmse = real();
+    r.min_clearance = real();
+    r.filter_faults = sqlite3_column_int64(st, k++);
+    r.measurements_rejected = sqlite3_column_int64(st, k++);
+    const void* blob = sqlite3_column_blob(st, k);
+    const int bytes = sqlite3_column_bytes(st, k++);
+    r.plan_times_ms.resize(static_cast<size_t>(bytes) / sizeof(float));
+    if (bytes > 0) std::memcpy(r.plan_times_ms.data(), blob, r.plan_times_ms.size() * sizeof(float));
+    out.push_back(std::move(r));
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return out;
+}
+
+}  // namespace foresight::experiments

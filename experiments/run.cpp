@@ -1,0 +1,174 @@
+#include "experiments/run.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+namespace foresight::experiments {
+
+std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
+                                        int jobs, Recorder* recorder, const ProgressFn& progress) {
+  const long long per_config = static_cast<long long>(spec.trials) * static_cast<long long>(spec.methods.size());
+  const long long total = per_config * static_cast<long long>(spec.configs.size());
+  std::vector<TrialResult> results(static_cast<size_t>(total));
+  std::atomic<long long> next{0}, done{0};
+  std::mutex progress_mutex;
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&]() {
+    for (;;) {
+      const long long i = next.fetch_add(1);
+      if (i >= total) return;
+      {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (error) return;
+      }
+      const int config = static_cast<int>(i / per_config);
+      const long long rest = i % per_config;
+      const int trial = static_cast<int>(rest / static_cast<long long>(spec.methods.size()));
+      const int method = static_cast<int>(rest % static_cast<long long>(spec.methods.size()));
+      try {
+        results[static_cast<size_t>(i)] = run_trial(plugins, spec, config, trial, method);
+        if (recorder) recorder->add(results[static_cast<size_t>(i)]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        return;
+      }
+      const long long d = done.fetch_add(1) + 1;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(d, total);
+      }
+    }
+  };
+  jobs = std::max(1, jobs);
+  if (jobs == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
+  if (error) std::rethrow_exception(error);
+  return results;
+}
+
+namespace {
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char b[32];
+  const long long t = static_cast<long long>(s + 0.5);
+  if (t >= 3600) std::snprintf(b, sizeof b, "%lldh%02lldm", t / 3600, (t / 60) % 60);
+  else if (t >= 60) std::snprintf(b, sizeof b, "%lldm%02llds", t / 60, t % 60);
+  else std::snprintf(b, sizeof b, "%llds", t);
+  return b;
+}
+}  // namespace
+
+ProgressReporter::ProgressReporter(bool terminal) : terminal_(terminal), start_(now_s()) {}
+
+void ProgressReporter::operator()(long long done, long long total) {
+  const double t = now_s(), elapsed = t - start_;
+  const bool last = done == total;
+  if (!last && t - last_ < (terminal_ ? 0.1 : 5.0)) return;
+  last_ = t;
+  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+  const double left = rate > 0 ? static_cast<double>(total - done) / rate : NAN;
+  if (terminal_) {
+    const int width = 30;
+    const int fill = total ? static_cast<int>(width * done / total) : width;
+    std::string bar(static_cast<size_t>(fill), '#');
+    bar.resize(width, '.');
+    std::fprintf(stderr, "\r[%s] %lld/%lld trials  %.1f/s  %s left   ", bar.c_str(), done, total, rate,
+                 duration_text(left).c_str());
+    if (last) std::fprintf(stderr, "\n");
+  } else {
+    std::fprintf(stderr, "progress: %lld/%lld trials, %.1f/s, about %s left\n", done, total, rate,
+                 duration_text(left).c_str());
+  }
+  std::fflush(stderr);
+}
+
+namespace {
+std::string default_text(const ParamSpec& p) {
+  if (p.type == ParamType::plugin) return p.default_value.value("type", "");
+  if (p.default_value.is_null()) return "(computed)";
+  return p.default_value.is_string() ? "\"" + p.default_value.get<std::string>() + "\"" : p.default_value.dump();
+}
+
+json spec_json(const ParamSpec& p) {
+  json j = {{"name", p.name}, {"type", type_name(p.type)}, {"default", p.default_value}, {"doc", p.doc}};
+  if (p.type == ParamType::integer || p.type == ParamType::number) {
+    if (std::isfinite(p.min)) j["min"] = p.min;
+    if (std::isfinite(p.max)) j["max"] = p.max;
+  }
+  if (!p.choices.empty()) j["choices"] = p.choices;
+  if (!p.kind.empty()) j["kind"] = p.kind;
+  return j;
+}
+
+std::string params_table(const ParamSpecs& ps) {
+  if (ps.empty()) return "No parameters.\n";
+  std::string md = "| key | type | default | allowed | meaning |\n|---|---|---|---|---|\n";
+  for (const auto& p : ps)
+    md += "| `" + p.name + "` | " + type_name(p.type) + " | " + default_text(p) + " | " +
+          p.range_text() + " | " + p.doc + " |\n";
+  return md;
+}
+}  // namespace
+
+std::string list_text(const Plugins& plugins) {
+  std::string out;
+  for (const auto* t : plugins.tables()) {
+    out += t->kind() + ":\n";
+    for (const auto* p : t->plugins()) {
+      out += "  " + p->name + " - " + p->doc + "\n";
+      for (const auto& s : p->params)
+        out += "      " + s.name + " (" + type_name(s.type) + ", default " + default_text(s) +
+               (s.range_text().empty() ? "" : ", " + s.range_text()) + "): " + s.doc + "\n";
+    }
+  }
+  return out;
+}
+
+json list_json(const Plugins& plugins) {
+  json out = json::object();
+  for (const auto* t : plugins.tables()) {
+    json list = json::array();
+    for (const auto* p : t->plugins()) {
+      json params = json::array();
+      for (const auto& s : p->params) params.push_back(spec_json(s));
+      list.push_back({{"name", p->name}, {"doc", p->doc}, {"params", params}});
+    }
+    out[t->kind()] = list;
+  }
+  return out;
+}
+
+std::string reference_markdown(const Plugins& plugins) {
+  std::string md;
+  md += "### Top level\n\n" + params_table(experiment_params());
+  md += "| `episode` | object | {} | see below | how a trial ends and how hard the planner may work |\n";
+  md += "| `methods` | list | (required) | non-empty | the methods compared in every trial |\n";
+  md += "| `zip` | object | none | pointer: list | JSON pointers whose lists move together; `label` names them |\n";
+  md += "| `sweep` | object | none | pointer: list | Cartesian product over JSON pointers |\n";
+  md += "| `tables` | list | none | see below | comparison tables printed after the run |\n\n";
+  md += "### `episode`\n\n" + params_table(episode_params()) + "\n";
+  md += "### A method (an entry of `methods`)\n\n" + params_table(method_params()) + "\n";
+  for (const auto* t : plugins.tables()) {
+    md += "### Plugins of kind `" + t->kind() + "`\n\n";
+    for (const auto* p : t->plugins())
+      md += "#### `" + p->name + "`\n\n" + p->doc + ".\n\n" + params_table(p->params) + "\n";
+  }
+  return md;
+}
+
+}  // namespace foresight::experiments

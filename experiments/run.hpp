@@ -1,0 +1,42 @@
+// Running an experiment: trials on a thread pool, each row recorded as it
+// finishes, results gathered in a fixed order so that the summary does not
+// depend on --jobs.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "experiments/plugins.hpp"
+#include "experiments/recorder.hpp"
+#include "experiments/spec.hpp"
+#include "experiments/trial.hpp"
+
+namespace foresight::experiments {
+
+/// Called after each finished trial with (done, total).
+using ProgressFn = std::function<void(long long done, long long total)>;
+
+/// Runs every (configuration, trial, method) of `spec` on `jobs` threads.
+/// Results come back ordered by (configuration, trial, method).
+std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
+                                        int jobs, Recorder* recorder, const ProgressFn& progress);
+
+/// Progress on stderr: a bar when stderr is a terminal, plain lines every
+/// few seconds otherwise.
+class ProgressReporter {
+ public:
+  explicit ProgressReporter(bool terminal);
+  void operator()(long long done, long long total);
+
+ private:
+  bool terminal_;
+  double start_ = 0, last_ = -1e9;
+};
+
+/// `foresight list` output: text, JSON, or the Markdown reference of docs/experiments.md.
+std::string list_text(const Plugins& plugins);
+json list_json(const Plugins& plugins);
+std::string reference_markdown(const Plugins& plugins);
+
+}  // namespace foresight::experiments

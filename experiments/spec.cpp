@@ -1,0 +1,399 @@
+#include "experiments/spec.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/random.hpp"
+
+namespace foresight::experiments {
+
+namespace {
+
+const std::vector<std::string> kTopKeys = {"name",   "description", "seed",  "trials",
+                                           "world",  "sensor",      "episode", "methods",
+                                           "zip",    "sweep",       "tables"};
+
+std::string dump_short(const json& v) {
+  std::string s = v.dump();
+  return s.size() > 40 ? s.substr(0, 37) + "..." : s;
+}
+
+}  // namespace
+
+ParamSpecs experiment_params() {
+  return {
+      param::string("name", "", "experiment name, stored with the results"),
+      param::string("description", "", "free text"),
+      param::integer("seed", 1, 0, 9007199254740991.0,
+                     "experiment seed; every random stream derives from it"),
+      param::integer("trials", 100, 1, 1e7, "trials per configuration (each runs every method)"),
+      param::plugin("world", "world", "random_grid", "the world generator"),
+      param::plugin("sensor", "sensor", "gaussian_position", "the obstacle sensor"),
+  };
+}
+
+ParamSpecs episode_params() {
+  return {
+      param::integer("max_ticks", 0, 0, 1e9, "ticks before a timeout failure; 0 = 4 (W + H)"),
+      param::integer("max_no_path_ticks", 10, 0, 1e9,
+                     "consecutive ticks without a path before a no_path failure"),
+      param::integer("expansion_limit", 0, 0, 1e15, "planner expansions per call; 0 = none"),
+      param::number("time_limit_ms", 0.0, 0.0, 1e9, "planner wall-clock per call; 0 = none"),
+  };
+}
+
+ParamSpecs method_params() {
+  return {
+      param::string("label", "", "the method's name in tables (required, unique)"),
+      param::plugin("estimator", "estimator", "last_observation", "obstacle filter bank"),
+      param::plugin("risk", "risk", "snapshot", "how the forecast blocks cells"),
+      param::plugin("planner", "planner", "astar", "the path planner"),
+      param::plugin("replan", "replan", "every_tick", "when to plan again"),
+  };
+}
+
+const std::vector<std::string>& table_metrics() {
+  static const std::vector<std::string> m = {
+      "failure_rate",          "path_length_mean",        "planning_time_ms_mean",
+      "planning_time_ms_median", "planning_time_ms_total_mean", "plans_mean",
+      "expansions_mean",       "tracking_rmse_mean",      "ticks_mean"};
+  return m;
+}
+
+json read_json_file(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, std::string("cannot read: ") + std::strerror(errno));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(file, "cannot read");
+  const std::string text = ss.str();
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    // e.byte is the 1-based offset of the offending character.
+    size_t byte = e.byte == 0 ? 0 : e.byte - 1;
+    if (byte > text.size()) byte = text.size();
+    int line = 1, col = 1;
+    for (size_t i = 0; i < byte; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    // nlohmann: "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..."
+    if (auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
+    else if (auto q = what.find(": "); q != std::string::npos) what = what.substr(q + 2);
+    throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(col),
+                     "malformed JSON: " + what);
+  }
+}
+
+namespace {
+
+void apply_set(json& doc, const std::string& set) {
+  const auto eq = set.find('=');
+  if (set.empty() || set[0] != '/' || eq == std::string::npos)
+    throw InputError("--set " + set, "expected /json/pointer=value");
+  const std::string ptr = set.substr(0, eq), text = set.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;  // a bare word is a string
+  }
+  try {
+    doc[json::json_pointer(ptr)] = value;
+  } catch (const json::exception& e) {
+    throw InputError("--set " + set, std::string("cannot set ") + ptr + ": " + e.what());
+  }
+}
+
+std::string last_token(const std::string& ptr) {
+  auto p = ptr.rfind('/');
+  return p == std::string::npos ? ptr : ptr.substr(p + 1);
+}
+
+std::string value_text(const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
+
+// One axis of the expansion: a list of (pointer -> value) assignments with labels.
+struct Axis {
+  std::vector<json> assignments;  // each an object pointer -> value
+  std::vector<std::string> labels;
+};
+
+Axis zip_axis(const json& zip, const Location& at) {
+  Axis axis;
+  if (!zip.is_object() || zip.empty())
+    input_error(at, "expected an object of /json/pointer: [values...]");
+  size_t n = 0;
+  bool first = true;
+  for (auto it = zip.begin(); it != zip.end(); ++it) {
+    const Location here = at.child(it.key());
+    if (it.key() != "label" && (it.key().empty() || it.key()[0] != '/'))
+      input_error(here, "a zip key is a JSON pointer (\"/world/width\") or \"label\"");
+    if (!it->is_array() || it->empty()) input_error(here, "expected a non-empty list of values");
+    if (first) n = it->size(), first = false;
+    if (it->size() != n)
+      input_error(here, "has " + std::to_string(it->size()) + " values, the other zip lists " +
+                            std::to_string(n));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    json a = json::object();
+    std::string label, auto_label;
+    for (auto it = zip.begin(); it != zip.end(); ++it) {
+      if (it.key() == "label") {
+        if (!(*it)[i].is_string()) input_error(at.child("label").child(i), "expected a string");
+        label = (*it)[i].get<std::string>();
+        continue;
+      }
+      a[it.key()] = (*it)[i];
+      auto_label += (auto_label.empty() ? "" : ", ") + last_token(it.key()) + "=" + value_text((*it)[i]);
+    }
+    axis.assignments.push_back(a);
+    axis.labels.push_back(label.empty() ? auto_label : label);
+  }
+  return axis;
+}
+
+std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
+  std::vector<Axis> axes;
+  if (!sweep.is_object() || sweep.empty())
+    input_error(at, "expected an object of /json/pointer: [values...]");
+  for (auto it = sweep.begin(); it != sweep.end(); ++it) {
+    const Location here = at.child(it.key());
+    if (it.key().empty() || it.key()[0] != '/')
+      input_error(here, "a sweep key is a JSON pointer such as \"/world/dynamic_obstacles/count\"");
+    if (!it->is_array() || it->empty()) input_error(here, "expected a non-empty list of values");
+    Axis axis;
+    for (const auto& v : *it) {
+      axis.assignments.push_back(json{{it.key(), v}});
+      axis.labels.push_back(last_token(it.key()) + "=" + value_text(v));
+    }
+    axes.push_back(std::move(axis));
+  }
+  return axes;
+}
+
+}  // namespace
+
+ExperimentSpec load_experiment(const std::string& file, const Overrides& ov,
+                               const Plugins& plugins) {
+  ExperimentSpec spec;
+  spec.file = file;
+  json doc = read_json_file(file);
+  const Location root{file, ""};
+  if (!doc.is_object()) input_error(root, "an experiment file is a JSON object");
+  for (const auto& s : ov.sets) apply_set(doc, s);
+  if (ov.trials > 0) doc["trials"] = ov.trials;
+  spec.source = doc;
+
+  for (auto it = doc.begin(); it != doc.end(); ++it) {
+    if (std::find(kTopKeys.begin(), kTopKeys.end(), it.key()) == kTopKeys.end()) {
+      const std::string hint = nearest(it.key(), kTopKeys);
+      input_error(root.child(it.key()), "unknown key '" + it.key() + "'" +
+                                            (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+    }
+  }
+  const TableLookup tables = plugins.lookup();
+
+  // Expansion: zip (one axis) x sweep (one axis per pointer).
+  std::vector<Axis> axes;
+  if (doc.contains("zip")) axes.push_back(zip_axis(doc["zip"], root.child("zip")));
+  if (doc.contains("sweep")) {
+    auto s = sweep_axes(doc["sweep"], root.child("sweep"));
+    axes.insert(axes.end(), s.begin(), s.end());
+  }
+  json base = doc;
+  base.erase("zip");
+  base.erase("sweep");
+  base.erase("tables");
+
+  std::vector<size_t> idx(axes.size(), 0);
+  for (int ci = 0;; ++ci) {
+    ConfigSpec cfg;
+    cfg.index = ci;
+    json cdoc = base;
+    std::string label;
+    for (size_t a = 0; a < axes.size(); ++a) {
+      const json& asg = axes[a].assignments[idx[a]];
+      for (auto it = asg.begin(); it != asg.end(); ++it) {
+        try {
+          cdoc[json::json_pointer(it.key())] = it.value();
+        } catch (const json::exception& e) {
+          input_error(root.child(a == 0 && doc.contains("zip") ? "zip" : "sweep").child(it.key()),
+                      std::string("cannot apply this pointer: ") + e.what());
+        }
+        cfg.overrides[it.key()] = it.value();
+      }
+      label += (label.empty() ? "" : ", ") + axes[a].labels[idx[a]];
+    }
+    cfg.label = label.empty() ? "default" : label;
+
+    // Resolve the configuration; errors name the pointer in the document.
+    json top = json::object();
+    for (const char* k : {"name", "description", "seed", "trials", "world", "sensor"})
+      if (cdoc.contains(k)) top[k] = cdoc[k];
+    json r = resolve_params(experiment_params(), top, root, tables);
+    cfg.world = r["world"];
+    cfg.sensor = r["sensor"];
+    json ep = resolve_params(episode_params(), cdoc.value("episode", json::object()),
+                             root.child("episode"), tables);
+    cfg.episode.max_ticks = ep["max_ticks"].get<int>();
+    cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
+    cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
+    cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
+    if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
+      cfg.episode.max_ticks =
+          4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());
+    if (cfg.episode.max_ticks == 0) cfg.episode.max_ticks = 1000;
+
+    const Location mloc = root.child("methods");
+    if (!cdoc.contains("methods")) input_error(root, "missing \"methods\": a list of methods");
+    const json& methods = cdoc["methods"];
+    if (!methods.is_array() || methods.empty())
+      input_error(mloc, "expected a non-empty list of methods");
+    json rmethods = json::array();
+    for (size_t m = 0; m < methods.size(); ++m) {
+      json rm = resolve_params(method_params(), methods[m], mloc.child(m), tables);
+      MethodSpec ms;
+      ms.label = rm["label"].get<std::string>();
+      if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
+      for (const auto& other : cfg.methods)
+        if (other.label == ms.label)
+          input_error(mloc.child(m).child("label"), "label \"" + ms.label + "\" is used twice");
+      ms.estimator = rm["estimator"];
+      ms.risk = rm["risk"];
+      ms.planner = rm["planner"];
+      ms.replan = rm["replan"];
+      cfg.methods.push_back(ms);
+      rmethods.push_back(rm);
+    }
+    if (ci == 0) {
+      spec.name = r["name"].get<std::string>();
+      spec.description = r["description"].get<std::string>();
+      spec.seed = r["seed"].get<std::uint64_t>();
+      spec.trials = r["trials"].get<int>();
+      for (const auto& m : cfg.methods) spec.methods.push_back(m.label);
+    }
+    ep["max_ticks"] = cfg.episode.max_ticks;
+    cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep},
+                    {"methods", rmethods}};
+    spec.configs.push_back(std::move(cfg));
+
+    // Next index, last axis fastest; done when every axis wrapped.
+    bool more = false;
+    for (size_t a = axes.size(); a-- > 0;) {
+      if (++idx[a] < axes[a].assignments.size()) {
+        more = true;
+        break;
+      }
+      idx[a] = 0;
+    }
+    if (!more) break;
+  }
+  if (spec.name.empty()) {
+    auto slash = file.find_last_of('/');
+    std::string base_name = slash == std::string::npos ? file : file.substr(slash + 1);
+    if (auto dot = base_name.rfind('.'); dot != std::string::npos) base_name.resize(dot);
+    spec.name = base_name;
+  }
+
+  // Tables.
+  if (doc.contains("tables")) {
+    const Location tl = root.child("tables");
+    const json& ts = doc["tables"];
+    if (!ts.is_array()) input_error(tl, "expected a list of tables");
+    for (size_t t = 0; t < ts.size(); ++t) {
+      const Location here = tl.child(t);
+      const json& tj = ts[t];
+      if (!tj.is_object()) input_error(here, "expected an object {title, metric, configs, paper}");
+      for (auto it = tj.begin(); it != tj.end(); ++it)
+        if (it.key() != "title" && it.key() != "metric" && it.key() != "configs" &&
+            it.key() != "paper") {
+          const std::string hint = nearest(it.key(), {"title", "metric", "configs", "paper"});
+          input_error(here.child(it.key()), "unknown key '" + it.key() + "'" +
+                                                (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+        }
+      TableSpec tab;
+      tab.title = tj.value("title", "");
+      if (!tj.contains("metric") || !tj["metric"].is_string())
+        input_error(here.child("metric"), "expected one of the summary metrics");
+      tab.metric = tj["metric"].get<std::string>();
+      const auto& ms = table_metrics();
+      if (std::find(ms.begin(), ms.end(), tab.metric) == ms.end()) {
+        std::string names;
+        for (const auto& m : ms) names += (names.empty() ? "" : ", ") + m;
+        input_error(here.child("metric"), "unknown metric '" + tab.metric + "'; known: " + names);
+      }
+      const json cfgs = tj.value("configs", json::array());
+      if (!cfgs.is_array()) input_error(here.child("configs"), "expected a list of configuration labels");
+      for (size_t c = 0; c < cfgs.size(); ++c) {
+        int found = -1;
+        if (cfgs[c].is_string())
+          for (const auto& cfg : spec.configs)
+            if (cfg.label == cfgs[c].get<std::string>()) found = cfg.index;
+        if (found < 0)
+          input_error(here.child("configs").child(c),
+                      "no configuration is labelled " + dump_short(cfgs[c]));
+        tab.configs.push_back(found);
+      }
+      if (tab.configs.empty())
+        for (const auto& cfg : spec.configs) tab.configs.push_back(cfg.index);
+      if (tj.contains("paper")) {
+        const json& p = tj["paper"];
+        if (!p.is_object()) input_error(here.child("paper"), "expected {method label: [values]}");
+        for (auto it = p.begin(); it != p.end(); ++it) {
+          if (std::find(spec.methods.begin(), spec.methods.end(), it.key()) == spec.methods.end())
+            input_error(here.child("paper").child(it.key()), "no method is labelled \"" + it.key() + "\"");
+          if (!it->is_array() || it->size() != tab.configs.size())
+            input_error(here.child("paper").child(it.key()),
+                        "expected " + std::to_string(tab.configs.size()) + " values (one per configuration)");
+        }
+        tab.paper = p;
+      }
+      spec.tables.push_back(std::move(tab));
+    }
+  }
+
+  json all = json::array();
+  for (const auto& c : spec.configs) all.push_back(c.resolved);
+  const std::string text = json{{"seed", spec.seed}, {"trials", spec.trials}, {"configs", all}}.dump();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash_name(text)));
+  spec.digest = hex;
+  return spec;
+}
+
+void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
+  const Location root{spec.file, ""};
+  for (const auto& cfg : spec.configs) {
+    const std::string in_cfg = spec.configs.size() > 1 ? " (configuration '" + cfg.label + "')" : "";
+    try {
+      auto gen = plugins.worlds.make(cfg.world);
+      Rng rng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(cfg.index), 0, "world"));
+      (void)gen->generate(rng);
+    } catch (const InputError& e) {
+      input_error(root.child("world"), e.what() + in_cfg);
+    }
+    for (size_t m = 0; m < cfg.methods.size(); ++m) {
+      const auto& ms = cfg.methods[m];
+      const Location at = root.child("methods").child(m);
+      auto risk = plugins.risks.make(ms.risk);
+      auto planner = plugins.planners.make(ms.planner);
+      (void)plugins.estimators.make(ms.estimator);
+      (void)plugins.policies.make(ms.replan);
+      if (risk->timed() && !planner->capabilities().timed)
+        input_error(at.child("planner"), "planner '" + ms.planner["type"].get<std::string>() +
+                                             "' cannot use the timed risk model '" +
+                                             ms.risk["type"].get<std::string>() + "'" + in_cfg);
+    }
+  }
+}
+
+}  // namespace foresight::experiments

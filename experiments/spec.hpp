@@ -1,0 +1,89 @@
+// Experiment files: parsing, validation and expansion into configurations.
+//
+// An experiment file is one JSON object (reference: docs/experiments.md):
+// name, seed, trials, a world, a sensor, an episode section, a list of
+// methods (label + estimator + risk + planner + replan), and optionally
+// `zip` (pointers whose value lists move together), `sweep` (a Cartesian
+// product over JSON pointers) and `tables` (comparison tables to print).
+// Every configuration is resolved in full (every default filled in) and
+// validated before anything runs; errors name the file and JSON pointer.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/params.hpp"
+#include "experiments/plugins.hpp"
+
+namespace foresight::experiments {
+
+struct MethodSpec {
+  std::string label;
+  json estimator, risk, planner, replan;  // resolved plugin objects
+};
+
+struct EpisodeSpec {
+  int max_ticks = 0;            // resolved: 4 (W + H) when the file says 0
+  int max_no_path_ticks = 10;
+  long long expansion_limit = 0;
+  double time_limit_ms = 0.0;
+};
+
+struct ConfigSpec {
+  int index = 0;
+  std::string label;
+  json overrides = json::object();  // pointer -> value that made this configuration
+  json world, sensor;
+  EpisodeSpec episode;
+  std::vector<MethodSpec> methods;
+  json resolved;  // the whole configuration, every default filled in
+};
+
+struct TableSpec {
+  std::string title;
+  std::string metric;
+  std::vector<int> configs;
+  json paper = json::object();  // method label -> list of the paper's values (or null)
+};
+
+struct ExperimentSpec {
+  std::string file;
+  std::string name;
+  std::string description;
+  std::uint64_t seed = 1;
+  int trials = 1;
+  std::vector<ConfigSpec> configs;
+  std::vector<std::string> methods;  // labels, the same in every configuration
+  std::vector<TableSpec> tables;
+  json source;         // the file's JSON with the command-line overrides applied
+  std::string digest;  // hash of the resolved configurations, for resume checks
+};
+
+/// Command-line overrides: --trials and --set /pointer=value.
+struct Overrides {
+  int trials = 0;  // 0: as in the file
+  std::vector<std::string> sets;
+};
+
+/// Reads a JSON file; malformed JSON is an InputError at FILE:LINE:COL.
+json read_json_file(const std::string& file);
+
+/// Parses, overrides, expands and resolves an experiment. Throws InputError.
+ExperimentSpec load_experiment(const std::string& file, const Overrides& overrides,
+                               const Plugins& plugins);
+
+/// Builds every plugin of every configuration once, checks that each method's
+/// planner can use its risk model, and generates trial 0's world, so that an
+/// impossible world is reported before anything is written. Throws InputError.
+void check_runnable(const ExperimentSpec& spec, const Plugins& plugins);
+
+/// The declared top-level keys (for docs): name -> spec, in file order.
+ParamSpecs experiment_params();
+ParamSpecs episode_params();
+ParamSpecs method_params();
+
+/// Metrics a table may show (summary.json group keys).
+const std::vector<std::string>& table_metrics();
+
+}  // namespace foresight::experiments

@@ -1,0 +1,57 @@
+// The episode runner: one trial of one method (DESIGN.md §1, §3).
+//
+// Tick k, robot in cell a, obstacles at their true positions c_i:
+//   1. the sensor measures every obstacle (noise drawn for all, always);
+//   2. the estimator bank steps to tick k and forecasts H ticks
+//      (H = the risk model's horizon);
+//   3. the risk model turns the forecast into blocked-cell layers;
+//   4. the replanning policy decides whether to call the planner, which
+//      plans from (a, k) to the goal;
+//   5. the robot takes the next step of its plan to b (or waits in a when
+//      it has none), while every obstacle moves c_i -> d_i;
+//   6. collision when b == d_i (same cell) or a == d_i && b == c_i (swap).
+// The trial succeeds when the robot stands on the goal; it fails with
+// `collision`, `no_path` (no path for more than max_no_path_ticks ticks in a
+// row), `timeout` (more than max_ticks ticks) or `invalid_world`.
+//
+// Every method of a trial builds the same world and sensor streams from
+// seeds derived from (experiment seed, configuration, trial), so
+// comparisons are paired.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "experiments/plugins.hpp"
+#include "experiments/spec.hpp"
+
+namespace foresight::experiments {
+
+struct TrialResult {
+  int config = 0;
+  int trial = 0;
+  int method = 0;
+  std::uint64_t seed = 0;  // the world stream's seed
+  bool success = false;
+  std::string failure;  // "" on success
+  int ticks = 0;
+  double path_length = 0.0;
+  long long plans = 0;
+  double planning_time_ms_total = 0.0;
+  double planning_time_ms_median = 0.0;
+  long long expansions_total = 0;
+  double estimation_time_ms = 0.0;  // estimator steps and forecasts, whole trial
+  double risk_time_ms = 0.0;        // risk-map builds, whole trial
+  double tracking_rmse = 0.0;       // position error of the current estimates vs truth, cells
+  double min_clearance = 0.0;       // closest true obstacle to the robot, cells (Euclidean); NaN without obstacles
+  long long filter_faults = 0;
+  long long measurements_rejected = 0;
+  std::vector<float> plan_times_ms;  // every planning call
+};
+
+/// Runs one trial of method `method` of configuration `config`.
+TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int config, int trial,
+                      int method);
+
+}  // namespace foresight::experiments
