@@ -91,10 +91,40 @@ json read_json_file(const std::string& file) {
     else if (auto q = what.find(": "); q != std::string::npos) what = what.substr(q + 2);
     throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(col),
                      "malformed JSON: " + what);
+  } catch (const json::exception& e) {
+    // A number too large for a double: "number overflow parsing '1e400'".
+    std::string what = e.what();
+    if (auto q = what.find("] "); q != std::string::npos) what = what.substr(q + 2);
+    std::string where = file;
+    if (auto a = what.find('\''), b = what.rfind('\''); a != std::string::npos && b > a) {
+      const auto at = text.find(what.substr(a + 1, b - a - 1));
+      if (at != std::string::npos) {
+        int line = 1, col = 1;
+        for (size_t i = 0; i < at; ++i) {
+          if (text[i] == '\n') ++line, col = 1;
+          else ++col;
+        }
+        where += ":" + std::to_string(line) + ":" + std::to_string(col);
+      }
+    }
+    throw InputError(where, "malformed JSON: " + what);
   }
 }
 
 namespace {
+
+// Sets doc[ptr] = value. A plugin named by its string shorthand on the way
+// ("estimator": "ukf") is first expanded to {"type": "ukf"}, so that
+// /methods/0/estimator/q can be set or swept.
+void set_pointer(json& doc, const std::string& ptr, const json& value) {
+  const json::json_pointer p(ptr);
+  json::json_pointer parent = p.parent_pointer();
+  std::vector<json::json_pointer> chain;
+  for (json::json_pointer q = parent; !q.empty(); q = q.parent_pointer()) chain.push_back(q);
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it)
+    if (doc.contains(*it) && doc[*it].is_string()) doc[*it] = json{{"type", doc[*it]}};
+  doc[p] = value;
+}
 
 void apply_set(json& doc, const std::string& set) {
   const auto eq = set.find('=');
@@ -108,7 +138,7 @@ void apply_set(json& doc, const std::string& set) {
     value = text;  // a bare word is a string
   }
   try {
-    doc[json::json_pointer(ptr)] = value;
+    set_pointer(doc, ptr, value);
   } catch (const json::exception& e) {
     throw InputError("--set " + set, std::string("cannot set ") + ptr + ": " + e.what());
   }
@@ -224,7 +254,7 @@ ExperimentSpec load_experiment(const std::string& file, const Overrides& ov,
       const json& asg = axes[a].assignments[idx[a]];
       for (auto it = asg.begin(); it != asg.end(); ++it) {
         try {
-          cdoc[json::json_pointer(it.key())] = it.value();
+          set_pointer(cdoc, it.key(), it.value());
         } catch (const json::exception& e) {
           input_error(root.child(a == 0 && doc.contains("zip") ? "zip" : "sweep").child(it.key()),
                       std::string("cannot apply this pointer: ") + e.what());

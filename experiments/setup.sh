@@ -1,0 +1,37 @@
+#!/bin/sh
+# Installs what foresight needs on Debian 12 (when run as root), then
+# configures and builds a Release tree in build/. Used by
+# experiments/reproduce.sh and tests/run.sh; safe to run again.
+set -eu
+cd "$(dirname "$0")/.."
+
+PACKAGES="build-essential cmake pkg-config git ca-certificates \
+libeigen3-dev nlohmann-json3-dev libboost-dev libboost-program-options-dev \
+libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev \
+libompl-dev libfcl-dev libboost-serialization-dev libboost-filesystem-dev \
+libboost-system-dev libode-dev"
+
+missing=""
+for p in $PACKAGES; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing="$missing $p"
+  fi
+done
+if [ -n "$missing" ]; then
+  if [ "$(id -u)" = 0 ]; then
+    echo "setup: installing:$missing" >&2
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    # shellcheck disable=SC2086
+    apt-get install -y -qq --no-install-recommends $missing >/dev/null
+  else
+    echo "setup: missing packages; run as root:" >&2
+    echo "  apt-get install -y$missing" >&2
+    exit 1
+  fi
+fi
+
+BUILD_DIR="${BUILD_DIR:-build}"
+JOBS="${JOBS:-$(nproc)}"
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release ${CMAKE_ARGS:-} >/dev/null
+cmake --build "$BUILD_DIR" -j "$JOBS" "$@"

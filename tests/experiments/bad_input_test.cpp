@@ -1,0 +1,101 @@
+// Bad input through the real program: exit status 2, one line on stderr that
+// names the file and where, and nothing written to the output directory.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "cli.hpp"
+
+using namespace foresight::testing;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct BadCase {
+  std::string name;
+  std::string args;      // after "run"; FILE stands for tests/bad_inputs/<name>.json
+  std::string expected;  // a part of the one-line message
+};
+
+std::ostream& operator<<(std::ostream& o, const BadCase& c) { return o << c.name; }
+
+const std::vector<BadCase> kCases = {
+    {"malformed", "FILE", "malformed.json:4:25: malformed JSON: syntax error"},
+    {"empty", "FILE", "empty.json:1:1: malformed JSON"},
+    {"nan", "FILE", "nan.json:1:10: malformed JSON"},
+    {"binary_junk", "FILE", "binary_junk.json:1:1: malformed JSON"},
+    {"huge_number", "FILE", "huge_number.json:1:34: malformed JSON: number overflow"},
+    {"not_an_object", "FILE", "not_an_object.json: /: an experiment file is a JSON object"},
+    {"unknown_plugin", "FILE",
+     "unknown_plugin.json: /methods/0/estimator: unknown estimator 'ukff' (did you mean 'ukf'?); registered: "},
+    {"wrong_type", "FILE", "wrong_type.json: /world/width: expected an integer in [3, 65536] for 'width', got \"ten\""},
+    {"too_many_static", "FILE",
+     "too_many_static.json: /world/static_obstacles: 200 static obstacles do not fit: only 98 cells"},
+    {"start_outside", "FILE", "start_outside.json: /world/start: start [10, 3] is outside the 10x10 grid"},
+    {"no_path_map", "FILE", "no_path_map.json: /world: no map with a path from start to goal"},
+    {"unknown_top_key", "FILE", "unknown_top_key.json: /trails: unknown key 'trails' (did you mean 'trials'?)"},
+    {"unknown_nested_key", "FILE",
+     "unknown_nested_key.json: /world/dynamic_obstacles/cuont: unknown key 'cuont' (did you mean 'count'?)"},
+    {"speed_order", "FILE", "speed_order.json: /world/dynamic_obstacles/speed_min: speed_min is larger than speed_max"},
+    {"no_methods", "FILE", "no_methods.json: /: missing \"methods\""},
+    {"duplicate_label", "FILE", "duplicate_label.json: /methods/1/label: label \"A\" is used twice"},
+    {"zero_trials", "FILE", "zero_trials.json: /trials: 'trials' = 0 is out of range [1, 1e+07]"},
+    {"empty_sweep", "FILE", "empty_sweep.json: /sweep/~1world~1width: expected a non-empty list"},
+    {"sweep_out_of_range", "FILE", "sweep_out_of_range.json: /world/width: 'width' = 2 is out of range"},
+    {"unknown_metric", "FILE", "unknown_metric.json: /tables/0/metric: unknown metric 'speed'"},
+    {"bad_connectivity", "FILE", "bad_connectivity.json: /world/connectivity: connectivity must be 4 or 8"},
+    {"gate_out_of_range", "FILE", "gate_out_of_range.json: /methods/0/risk/gate_probability: 'gate_probability' = 1.5 is out of range"},
+    {"missing_file", "DIR/none.json", "none.json: cannot read: No such file or directory"},
+    {"bad_set", "TINY --set world=3", "--set world=3: expected /json/pointer=value"},
+    {"bad_trials", "TINY --trials 0", "--trials: expected a positive number of trials"},
+    {"bad_jobs", "TINY --jobs 0", "--jobs: expected at least 1 job"},
+    {"set_wrong_type", "TINY --set /world/width=true", "tiny.json: /world/width: expected an integer"},
+    {"unknown_option", "TINY --frobnicate", "unrecognised option '--frobnicate'"},
+};
+
+class BadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadInput, ExitsWithOneLineAndWritesNothing) {
+  const BadCase& c = GetParam();
+  const auto dir = fresh_dir("bad-" + c.name);
+  std::string args = c.args;
+  auto replace = [&](const std::string& from, const std::string& to) {
+    if (auto p = args.find(from); p != std::string::npos) args.replace(p, from.size(), to);
+  };
+  replace("FILE", "'" + source("tests/bad_inputs/" + c.name + ".json") + "'");
+  replace("DIR", dir.string());
+  replace("TINY", "'" + source("tests/experiments/data/tiny.json") + "'");
+  const auto out = dir / "out";
+  const auto r = run_cli("run " + args + " --out '" + out.string() + "'", dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("foresight: ", 0), 0u) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr(c.expected));
+  EXPECT_FALSE(fs::exists(out)) << "the output directory was created";
+  EXPECT_TRUE(r.out.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(kCases),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(BadOutput, OutIsAFile) {
+  const auto dir = fresh_dir("bad-out-file");
+  { std::ofstream(dir / "file") << "x"; }
+  const auto r = run_cli("run '" + source("tests/experiments/data/tiny.json") + "' --out '" +
+                             (dir / "file").string() + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("file: --out exists and is not a directory"));
+  EXPECT_EQ(slurp(dir / "file"), "x");
+}
+
+TEST(BadOutput, OutCannotBeCreated) {
+  const auto dir = fresh_dir("bad-out-create");
+  { std::ofstream(dir / "file") << "x"; }
+  const auto r = run_cli("run '" + source("tests/experiments/data/tiny.json") + "' --out '" +
+                             (dir / "file" / "sub").string() + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("cannot create the results directory"));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+}
+
+}  // namespace

@@ -1,0 +1,1 @@
+foresight_add_test(test_planners astar_test.cpp risk_test.cpp contract_test.cpp LIBS foresight::planners)

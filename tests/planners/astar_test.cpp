@@ -1,0 +1,217 @@
+// A* against an independent Dijkstra, known answers, statuses and limits.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <queue>
+
+#include <boost/random/bernoulli_distribution.hpp>
+#include <boost/random/uniform_int_distribution.hpp>
+
+#include "core/random.hpp"
+#include "planners/astar.hpp"
+
+using namespace foresight;
+using namespace foresight::planners;
+
+namespace {
+
+// Textbook Dijkstra with std::priority_queue, written independently of A*.
+double dijkstra(const Grid& g, Cell s, Cell t) {
+  std::vector<double> dist(static_cast<size_t>(g.size()), INFINITY);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> q;
+  dist[static_cast<size_t>(g.index(s))] = 0;
+  q.push({0, g.index(s)});
+  while (!q.empty()) {
+    auto [d, i] = q.top();
+    q.pop();
+    if (d > dist[static_cast<size_t>(i)]) continue;
+    const Cell c = g.cell(i);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy) continue;
+        const bool diag = dx && dy;
+        if (diag && g.connectivity() == Connectivity::four) continue;
+        const Cell n{c.x + dx, c.y + dy};
+        if (!g.free(n)) continue;
+        if (diag && (!g.free({c.x + dx, c.y}) || !g.free({c.x, c.y + dy}))) continue;
+        const double nd = d + (diag ? std::sqrt(2.0) : 1.0);
+        if (nd < dist[static_cast<size_t>(g.index(n))]) {
+          dist[static_cast<size_t>(g.index(n))] = nd;
+          q.push({nd, g.index(n)});
+        }
+      }
+  }
+  return dist[static_cast<size_t>(g.index(t))];
+}
+
+Grid random_grid(Rng& rng, int w, int h, double density, Connectivity conn) {
+  Grid g(w, h, conn);
+  boost::random::bernoulli_distribution<double> b(density);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) g.set_blocked({x, y}, b(rng));
+  return g;
+}
+
+// Checks that a path is a valid move sequence on the static grid.
+void expect_valid_path(const Grid& g, const PlanResult& r, Cell s, Cell t) {
+  ASSERT_FALSE(r.path.empty());
+  EXPECT_EQ(r.path.front().cell, s);
+  EXPECT_EQ(r.path.back().cell, t);
+  double len = 0;
+  for (size_t i = 0; i < r.path.size(); ++i) {
+    const Cell c = r.path[i].cell;
+    EXPECT_TRUE(g.free(c));
+    EXPECT_EQ(r.path[i].tick, r.path.front().tick + static_cast<int>(i));
+    if (i == 0) continue;
+    const Cell p = r.path[i - 1].cell;
+    const int dx = c.x - p.x, dy = c.y - p.y;
+    ASSERT_LE(std::abs(dx), 1);
+    ASSERT_LE(std::abs(dy), 1);
+    ASSERT_TRUE(dx || dy);
+    if (dx && dy) {
+      EXPECT_EQ(g.connectivity(), Connectivity::eight);
+      EXPECT_TRUE(g.free({p.x + dx, p.y}) && g.free({p.x, p.y + dy})) << "corner cut";
+    }
+    len += move_cost(p, c);
+  }
+  EXPECT_NEAR(len, r.cost, 1e-9);
+}
+
+class AStarVsDijkstra : public ::testing::TestWithParam<Connectivity> {};
+
+TEST_P(AStarVsDijkstra, EqualCostsOnSeededRandomGrids) {
+  Rng rng(derive_seed(2026, 0, 0, "astar-vs-dijkstra"));
+  AStar astar;  // one planner for every query: memory reuse is exercised too
+  RiskMap risk;
+  PlanResult r;
+  int found = 0, none = 0;
+  boost::random::uniform_int_distribution<int> size(2, 40);
+  boost::random::uniform_int_distribution<int> dens(0, 45);
+  for (int k = 0; k < 300; ++k) {
+    const int w = size(rng), h = size(rng);
+    Grid g = random_grid(rng, w, h, dens(rng) / 100.0, GetParam());
+    boost::random::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1);
+    const Cell s{ux(rng), uy(rng)}, t{ux(rng), uy(rng)};
+    g.set_blocked(s, false);
+    g.set_blocked(t, false);
+    risk.reset(g, 1);
+    astar.solve({s, t, 0}, risk, {}, r);
+    const double d = dijkstra(g, s, t);
+    if (std::isinf(d)) {
+      EXPECT_EQ(r.status, PlanStatus::no_path) << "grid " << k;
+      ++none;
+    } else {
+      ASSERT_EQ(r.status, PlanStatus::found) << "grid " << k;
+      EXPECT_NEAR(r.cost, d, 1e-9) << "grid " << k;
+      expect_valid_path(g, r, s, t);
+      ++found;
+    }
+  }
+  // The sample must contain both outcomes, or it tests too little.
+  EXPECT_GT(found, 150);
+  EXPECT_GT(none, 10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Connectivity, AStarVsDijkstra,
+                         ::testing::Values(Connectivity::four, Connectivity::eight));
+
+TEST(AStar, KnownAnswers) {
+  Grid g(5, 5, Connectivity::four);
+  RiskMap risk;
+  risk.reset(g, 1);
+  AStar a;
+  PlanResult r;
+  a.solve({{0, 0}, {4, 4}, 3}, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  EXPECT_DOUBLE_EQ(r.cost, 8.0);
+  EXPECT_EQ(r.path.size(), 9u);
+  EXPECT_EQ(r.path.front().tick, 3);
+  EXPECT_EQ(r.path.back().tick, 11);
+  // Tie-breaking towards larger g on an open grid: only cells of one path expand.
+  EXPECT_EQ(r.stats.expansions, 8);
+
+  g.set_connectivity(Connectivity::eight);
+  risk.reset(g, 1);
+  a.solve({{0, 0}, {4, 4}, 0}, risk, {}, r);
+  EXPECT_NEAR(r.cost, 4 * std::sqrt(2.0), 1e-12);
+
+  // A wall with a gap: the diagonal may not cut the wall's corner.
+  //   . # .
+  //   . . .
+  Grid c(3, 2, Connectivity::eight);
+  c.set_blocked({1, 0}, true);
+  risk.reset(c, 1);
+  a.solve({{0, 0}, {2, 0}, 0}, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  EXPECT_NEAR(r.cost, 2 + 2.0, 1e-12);  // down, right, right, up: no diagonal past (1,0)
+}
+
+TEST(AStar, Statuses) {
+  Grid g(4, 4);
+  g.set_blocked({2, 2}, true);
+  RiskMap risk;
+  risk.reset(g, 1);
+  AStar a;
+  PlanResult r;
+  a.solve({{2, 2}, {0, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_start);
+  a.solve({{-1, 0}, {0, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_start);
+  a.solve({{0, 0}, {2, 2}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_goal);
+  a.solve({{0, 0}, {0, 9}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_goal);
+  a.solve({{0, 0}, {0, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::found);
+  EXPECT_EQ(r.path.size(), 1u);
+  EXPECT_EQ(r.cost, 0.0);
+  a.solve({{0, 0}, {3, 3}, 0}, risk, {.max_expansions = 2}, r);
+  EXPECT_EQ(r.status, PlanStatus::limit_reached);
+  EXPECT_EQ(r.stats.expansions, 2);
+  EXPECT_TRUE(r.path.empty());
+}
+
+TEST(AStar, DynamicLayersBlockByArrivalDepth) {
+  // A corridor 1 x 6. An obstacle occupies cell 3 only at arrival depth 3.
+  Grid g(6, 1);
+  RiskMap risk;
+  risk.reset(g, 5);  // layers 0..4; 4 is the static-only layer beyond
+  risk.block(3, 3);
+  AStar a;
+  PlanResult r;
+  a.solve({{0, 0}, {5, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::no_path);  // A* does not wait
+  // Starting one cell later, cell 3 is reached at depth 2: free.
+  a.solve({{1, 0}, {5, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::found);
+  // A single untimed layer blocks at every depth.
+  RiskMap flat;
+  flat.reset(g, 1);
+  flat.block(4, 0);
+  a.solve({{0, 0}, {5, 0}, 0}, flat, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::no_path);
+}
+
+TEST(AStar, ReusedMemoryGivesTheSameAnswers) {
+  Rng rng(5);
+  AStar reused;
+  RiskMap risk;
+  PlanResult a, b;
+  for (int k = 0; k < 50; ++k) {
+    Grid g = random_grid(rng, 30, 20, 0.25, Connectivity::eight);
+    g.set_blocked({0, 0}, false);
+    g.set_blocked({29, 19}, false);
+    risk.reset(g, 1);
+    reused.solve({{0, 0}, {29, 19}, 0}, risk, {}, a);
+    AStar fresh;
+    fresh.solve({{0, 0}, {29, 19}, 0}, risk, {}, b);
+    ASSERT_EQ(a.status, b.status);
+    EXPECT_EQ(a.cost, b.cost);
+    EXPECT_EQ(a.stats.expansions, b.stats.expansions);
+    ASSERT_EQ(a.path.size(), b.path.size());
+    for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i].cell, b.path[i].cell);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,133 @@
+// The planner contract suite, run against every registered planner.
+#include <gtest/gtest.h>
+
+#include <boost/random/bernoulli_distribution.hpp>
+
+#include "core/random.hpp"
+#include "planners/planner.hpp"
+
+using namespace foresight;
+using namespace foresight::planners;
+
+namespace {
+
+struct Tables {
+  Registry<Planner> planners{"planner"};
+  Registry<RiskModel> risks{"risk"};
+  Registry<ReplanPolicy> policies{"replan"};
+  Tables() { register_plugins(planners, risks, policies); }
+};
+
+const Tables& tables() {
+  static Tables t;
+  return t;
+}
+
+std::vector<std::string> planner_names() {
+  std::vector<std::string> out;
+  for (const auto* p : tables().planners.plugins()) out.push_back(p->name);
+  return out;
+}
+
+class PlannerContract : public ::testing::TestWithParam<std::string> {
+ protected:
+  std::unique_ptr<Planner> make() {
+    const PluginTable* t = &tables().planners;
+    TableLookup lookup = [t](std::string_view) { return t; };
+    return tables().planners.make(resolve_plugin("planner", json(GetParam()), {"t", ""}, lookup));
+  }
+};
+
+TEST_P(PlannerContract, FindsValidPathsOrSaysWhyNot) {
+  auto planner = make();
+  Rng rng(11);
+  boost::random::bernoulli_distribution<double> b(0.3);
+  RiskMap risk;
+  PlanResult r;
+  int found = 0;
+  for (int k = 0; k < 40; ++k) {
+    Grid g(25, 15, k % 2 ? Connectivity::eight : Connectivity::four);
+    for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), b(rng));
+    const Cell s{0, 0}, t{24, 14};
+    g.set_blocked(s, false);
+    g.set_blocked(t, false);
+    risk.reset(g, 1);
+    planner->solve({s, t, 7}, risk, {}, r);
+    ASSERT_TRUE(r.status == PlanStatus::found || r.status == PlanStatus::no_path);
+    EXPECT_GE(r.stats.time_ms, 0.0);
+    if (r.status != PlanStatus::found) {
+      EXPECT_TRUE(r.path.empty());
+      continue;
+    }
+    ++found;
+    ASSERT_FALSE(r.path.empty());
+    EXPECT_EQ(r.path.front().cell, s);
+    EXPECT_EQ(r.path.front().tick, 7);
+    EXPECT_EQ(r.path.back().cell, t);
+    for (size_t i = 1; i < r.path.size(); ++i) {
+      EXPECT_TRUE(g.free(r.path[i].cell));
+      EXPECT_GT(r.path[i].tick, r.path[i - 1].tick - (planner->capabilities().waits ? 1 : 0));
+      EXPECT_LE(std::abs(r.path[i].cell.x - r.path[i - 1].cell.x), 1);
+      EXPECT_LE(std::abs(r.path[i].cell.y - r.path[i - 1].cell.y), 1);
+    }
+    EXPECT_GT(r.stats.expansions, 0);
+  }
+  EXPECT_GT(found, 10);
+}
+
+TEST_P(PlannerContract, InvalidRequests) {
+  auto planner = make();
+  Grid g(5, 5);
+  g.set_blocked({2, 2}, true);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{2, 2}, {4, 4}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_start);
+  planner->solve({{0, 0}, {2, 2}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_goal);
+  planner->solve({{0, 0}, {9, 9}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_goal);
+}
+
+TEST_P(PlannerContract, EnclosedGoalIsNoPath) {
+  auto planner = make();
+  Grid g(5, 5);
+  for (Cell c : {Cell{3, 4}, Cell{4, 3}, Cell{3, 3}}) g.set_blocked(c, true);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{0, 0}, {4, 4}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::no_path);
+}
+
+TEST_P(PlannerContract, ExpansionLimitIsRespected) {
+  auto planner = make();
+  Grid g(50, 50);
+  RiskMap risk;
+  risk.reset(g, 1);
+  // A wall forces a detour, so the search needs more than 5 expansions.
+  for (int y = 0; y < 49; ++y) g.set_blocked({25, y}, true);
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{0, 0}, {49, 0}, 0}, risk, {.max_expansions = 5}, r);
+  EXPECT_EQ(r.status, PlanStatus::limit_reached);
+  EXPECT_LE(r.stats.expansions, 5);
+}
+
+TEST_P(PlannerContract, ClearKeepsWorking) {
+  auto planner = make();
+  Grid g(8, 8);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult a, b;
+  planner->solve({{0, 0}, {7, 7}, 0}, risk, {}, a);
+  planner->clear();
+  planner->solve({{0, 0}, {7, 7}, 0}, risk, {}, b);
+  ASSERT_EQ(a.status, PlanStatus::found);
+  EXPECT_EQ(a.cost, b.cost);
+}
+
+INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(planner_names()));
+
+}  // namespace

@@ -1,0 +1,8 @@
+#!/bin/sh
+# The README's second command: installs what is missing, builds everything
+# (library, program, tests, benchmarks) and runs every test with ctest.
+set -eu
+cd "$(dirname "$0")/.."
+sh experiments/setup.sh
+cd "${BUILD_DIR:-build}"
+exec ctest --output-on-failure -j "${JOBS:-$(nproc)}" "$@"
