@@ -14,12 +14,16 @@ namespace foresight {
 class InputError : public std::runtime_error {
  public:
   /// `where` is "FILE", "FILE:LINE:COL", or "FILE: /json/pointer"; may be empty.
-  InputError(std::string where, const std::string& what)
-      : std::runtime_error(where.empty() ? what : where + ": " + what), where_(std::move(where)) {}
+  InputError(std::string where, const std::string& what, std::string pointer = {})
+      : std::runtime_error(where.empty() ? what : where + ": " + what), where_(std::move(where)),
+        pointer_(std::move(pointer)) {}
   const std::string& where() const { return where_; }
+  /// The JSON pointer of the offending value, when the error is inside a JSON document.
+  const std::string& pointer() const { return pointer_; }
 
  private:
   std::string where_;
+  std::string pointer_;
 };
 
 /// Formats the location of a JSON pointer inside a file: "FILE: /a/b".

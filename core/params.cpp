@@ -120,7 +120,7 @@ ParamSpec plugin(std::string name, std::string kind, std::string default_type, s
 }  // namespace param
 
 void input_error(const Location& at, const std::string& what) {
-  throw InputError(at.text(), what);
+  throw InputError(at.text(), what, at.pointer.empty() ? "/" : at.pointer);
 }
 
 Location Location::child(std::string_view key) const {

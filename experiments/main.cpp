@@ -98,6 +98,15 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
     std::cout << opts;
     return 0;
   }
+  if (!vm.count("experiment")) throw Usage("missing the experiment file");
+  Overrides ov;
+  if (vm.count("trials")) ov.trials = vm["trials"].as<int>();
+  if (vm.count("set")) ov.sets = vm["set"].as<std::vector<std::string>>();
+  const auto problems = find_problems(vm["experiment"].as<std::string>(), ov, plugins);
+  if (!problems.empty()) {
+    for (const auto& p : problems) std::cerr << "foresight: " << p << "\n";
+    return 2;
+  }
   const ExperimentSpec spec = load(vm, plugins);
   const long long runs = static_cast<long long>(spec.configs.size()) * spec.trials *
                          static_cast<long long>(spec.methods.size());

@@ -214,9 +214,54 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
 
 ExperimentSpec load_experiment(const std::string& file, const Overrides& ov,
                                const Plugins& plugins) {
+  return load_experiment(file, read_json_file(file), ov, plugins);
+}
+
+std::vector<std::string> find_problems(const std::string& file, const Overrides& ov,
+                                       const Plugins& plugins) {
+  std::vector<std::string> problems;
+  json doc;
+  try {
+    doc = read_json_file(file);
+  } catch (const InputError& e) {
+    return {e.what()};
+  }
+  for (int round = 0; round < 100; ++round) {
+    try {
+      const ExperimentSpec spec = load_experiment(file, doc, ov, plugins);
+      check_runnable(spec, plugins);
+      return problems;
+    } catch (const InputError& e) {
+      const std::string msg = e.what();
+      if (std::find(problems.begin(), problems.end(), msg) != problems.end()) return problems;
+      problems.push_back(msg);
+      // Drop the offending value and look further.
+      const std::string& ptr = e.pointer();
+      if (ptr.empty() || ptr == "/" || !doc.is_object()) return problems;
+      try {
+        json::json_pointer p(ptr);
+        if (!doc.contains(p)) {
+          // Inside a string shorthand or a swept value: drop the nearest existing parent.
+          while (!p.empty() && !doc.contains(p)) p = p.parent_pointer();
+          if (p.empty()) return problems;
+        }
+        const json::json_pointer parent = p.parent_pointer();
+        json& container = parent.empty() ? doc : doc[parent];
+        if (container.is_object()) container.erase(p.back());
+        else if (container.is_array()) container.erase(static_cast<size_t>(std::stoul(p.back())));
+        else return problems;
+      } catch (const std::exception&) {
+        return problems;
+      }
+    }
+  }
+  return problems;
+}
+
+ExperimentSpec load_experiment(const std::string& file, json doc, const Overrides& ov,
+                               const Plugins& plugins) {
   ExperimentSpec spec;
   spec.file = file;
-  json doc = read_json_file(file);
   const Location root{file, ""};
   if (!doc.is_object()) input_error(root, "an experiment file is a JSON object");
   for (const auto& s : ov.sets) apply_set(doc, s);

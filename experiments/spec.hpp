@@ -72,6 +72,15 @@ json read_json_file(const std::string& file);
 /// Parses, overrides, expands and resolves an experiment. Throws InputError.
 ExperimentSpec load_experiment(const std::string& file, const Overrides& overrides,
                                const Plugins& plugins);
+/// The same from a parsed document (`file` names it in messages).
+ExperimentSpec load_experiment(const std::string& file, json doc, const Overrides& overrides,
+                               const Plugins& plugins);
+
+/// Every problem of an experiment file, one message each (empty when it is
+/// runnable): after a problem at a JSON pointer, that value is dropped (its
+/// default applies) and checking goes on.
+std::vector<std::string> find_problems(const std::string& file, const Overrides& overrides,
+                                       const Plugins& plugins);
 
 /// Builds every plugin of every configuration once, checks that each method's
 /// planner can use its risk model, and generates trial 0's world, so that an

@@ -125,6 +125,20 @@ TEST(Cli, ValidateCountsRuns) {
   EXPECT_THAT(r.out, HasSubstr("2 configuration(s) x 3 method(s) x 4 trial(s) = 24 runs"));
 }
 
+TEST(Cli, ValidateListsEveryProblem) {
+  const auto dir = fresh_dir("validate-many");
+  const auto r = run_cli("validate '" + source("tests/experiments/data/many_problems.json") + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.out.empty());
+  for (const char* p : {"/trails: unknown key", "/world/width: expected an integer",
+                        "/world/height: 'height' = 2 is out of range",
+                        "/world/dynamic_obstacles/cuont: unknown key 'cuont' (did you mean 'count'?)",
+                        "/methods/0/estimator: unknown estimator 'ukff'",
+                        "/methods/0/risk/horizon: 'horizon' = -1 is out of range"})
+    EXPECT_THAT(r.err, HasSubstr(p));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 6) << r.err;
+}
+
 TEST(Cli, ShippedExperimentFilesValidate) {
   const auto dir = fresh_dir("shipped");
   int files = 0;
