@@ -50,7 +50,7 @@ bool repair_covariance(Mat4& P, double floor) {
   Eigen::SelfAdjointEigenSolver<Mat4> es(P);
   Vec4 ev = es.eigenvalues().cwiseMax(floor);
   P = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
-  P = 0.5 * (P + P.transpose());
+  P = (0.5 * (P + P.transpose())).eval();  // eval: P and P^T alias
   return true;
 }
 
@@ -140,7 +140,7 @@ bool UkfCore::update(Belief4& b, const Vec2& z) const {
   const Eigen::Matrix<double, 4, 2> K = llt.solve(Pxz.transpose()).transpose();
   b.x += K * (z - zm);
   b.P -= K * S * K.transpose();
-  b.P = 0.5 * (b.P + b.P.transpose());
+  b.P = (0.5 * (b.P + b.P.transpose())).eval();  // eval: b.P and b.P^T alias
   if (!b.P.allFinite() || b.P.diagonal().minCoeff() <= 0.0) {
     repair_covariance(b.P);
     ok = false;

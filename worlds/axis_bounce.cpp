@@ -40,7 +40,10 @@ void AxisBounce::place(const Grid& grid, Cell start, Cell goal, Rng& rng,
     const Cell c = grid.cell(cells[pick(rng)]);
     Obstacle o;
     o.p = Vec2(c.x, c.y);
-    const double s = speed(rng) * (coin(rng) ? 1.0 : -1.0);
+    // boost's uniform_real_distribution(a, a) never returns (it redraws
+    // until the value is below b): a constant speed is not drawn.
+    const double u = speed_max_ > speed_min_ ? speed(rng) : speed_min_;
+    const double s = u * (coin(rng) ? 1.0 : -1.0);
     if (coin(rng)) o.v = Vec2(s, 0.0);
     else o.v = Vec2(0.0, s);
     out.push_back(o);

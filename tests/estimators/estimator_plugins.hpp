@@ -1,0 +1,35 @@
+// Test helper: the estimator registry, filled by estimators::register_plugins,
+// and a way to build an estimator from JSON through the same resolution the
+// experiment files go through (defaults, ranges).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "core/params.hpp"
+#include "core/registry.hpp"
+#include "estimators/estimator.hpp"
+
+namespace foresight::estimators::testing {
+
+struct EstimatorPlugins {
+  Registry<Estimator> estimators{"estimator"};
+
+  EstimatorPlugins() { register_plugins(estimators); }
+  EstimatorPlugins(const EstimatorPlugins&) = delete;
+  EstimatorPlugins& operator=(const EstimatorPlugins&) = delete;
+
+  TableLookup lookup() const {
+    return [this](std::string_view kind) -> const PluginTable* {
+      return kind == "estimator" ? &estimators : nullptr;
+    };
+  }
+  /// Resolves `given` ({"type": NAME, ...} or "NAME") and builds the estimator.
+  std::unique_ptr<Estimator> make(const json& given) const {
+    return estimators.make(
+        resolve_plugin("estimator", given, Location{"test.json", ""}, lookup()));
+  }
+};
+
+}  // namespace foresight::estimators::testing
