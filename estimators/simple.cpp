@@ -11,9 +11,11 @@ void LastObservation::reset(const EstimatorSetup& setup) {
   last_.assign(static_cast<size_t>(setup.count), Vec2::Zero());
   seen_.assign(static_cast<size_t>(setup.count), 0);
   status_ = {};
+  tick_ = 0;
 }
 
-void LastObservation::step(int, std::span<const Measurement> zs, const TruthWindow*) {
+void LastObservation::step(int tick, std::span<const Measurement> zs, const TruthWindow*) {
+  tick_ = tick;
   for (const auto& m : zs) {
     if (m.id < 0 || m.id >= setup_.count || !m.z.allFinite()) {
       ++status_.rejected;
@@ -25,7 +27,7 @@ void LastObservation::step(int, std::span<const Measurement> zs, const TruthWind
 }
 
 void LastObservation::forecast(int horizon, Forecast& out) const {
-  out.reset(0, setup_.count, horizon);
+  out.reset(tick_, setup_.count, horizon);
   const double r2 = std::max(setup_.measurement_std * setup_.measurement_std, 1e-12);
   const Mat2 R = Mat2::Identity() * r2;
   for (int i = 0; i < setup_.count; ++i) {
@@ -39,8 +41,15 @@ void LastObservation::forecast(int horizon, Forecast& out) const {
   }
 }
 
+void Oracle::step(int tick, std::span<const Measurement> zs, const TruthWindow* truth) {
+  tick_ = tick;
+  truth_ = truth;
+  for (const auto& m : zs)
+    if (m.id < 0 || m.id >= count_ || !m.z.allFinite()) ++status_.rejected;
+}
+
 void Oracle::forecast(int horizon, Forecast& out) const {
-  out.reset(0, count_, horizon);
+  out.reset(tick_, count_, horizon);
   if (truth_ == nullptr || truth_->horizon < horizon || truth_->count != count_) {
     // The runner promised a window; without one the oracle knows nothing.
     for (int i = 0; i < count_; ++i) out.set_valid(i, false);

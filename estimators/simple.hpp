@@ -26,20 +26,28 @@ class LastObservation final : public Estimator {
   std::vector<Vec2> last_;
   std::vector<unsigned char> seen_;
   EstimatorStatus status_;
+  int tick_ = 0;
 };
 
 class Oracle final : public Estimator {
  public:
   explicit Oracle(double std) : std_(std) {}
   EstimatorCapabilities capabilities() const override { return {.needs_truth = true}; }
-  void reset(const EstimatorSetup& setup) override { count_ = setup.count; }
-  void step(int, std::span<const Measurement>, const TruthWindow* truth) override { truth_ = truth; }
+  void reset(const EstimatorSetup& setup) override {
+    count_ = setup.count;
+    status_ = {};
+  }
+  /// Keeps the truth; measurements are only checked (and bad ones counted).
+  void step(int tick, std::span<const Measurement> z, const TruthWindow* truth) override;
   void forecast(int horizon, Forecast& out) const override;
+  EstimatorStatus status() const override { return status_; }
 
  private:
   double std_;
   int count_ = 0;
+  int tick_ = 0;
   const TruthWindow* truth_ = nullptr;
+  EstimatorStatus status_;
 };
 
 }  // namespace foresight::estimators

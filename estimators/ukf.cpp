@@ -1,5 +1,6 @@
 #include "estimators/ukf.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -7,14 +8,25 @@
 namespace foresight::estimators {
 
 namespace {
+// Folds p into [0, max] by as many mirror reflections as it takes (sigma
+// points of an uncertain velocity may travel further than the grid is wide):
+// with k = floor(p / max), p - k max for even k; (k + 1) max - p, with the
+// velocity reversed, for odd k.
 inline void reflect(double& p, double& v, double max) {
-  if (p < 0.0) {
-    p = -p;
-    v = -v;
-  } else if (p > max) {
-    p = 2.0 * max - p;
+  if (p >= 0.0 && p <= max) return;
+  if (!(max > 0.0)) {
+    p = 0.0;
+    return;
+  }
+  if (!std::isfinite(p)) return;  // left to the covariance repair
+  const double k = std::floor(p / max);
+  if (std::fmod(std::fabs(k), 2.0) == 0.0) {
+    p -= k * max;
+  } else {
+    p = (k + 1.0) * max - p;
     v = -v;
   }
+  p = std::clamp(p, 0.0, max);
 }
 }  // namespace
 
@@ -106,6 +118,11 @@ bool UkfCore::predict(Belief4& b) const {
   }
   Vec4 m = Vec4::Zero();
   for (int i = 0; i < X.cols(); ++i) m += sp_.wm(i) * X.col(i);
+  // With alpha < 1 the centre weight is negative and the weighted mean of
+  // points inside the walls can fall outside them: project it back (estimate
+  // projection, D. Simon, IET Control Theory Appl. 4(8), 2010).
+  m(0) = std::clamp(m(0), 0.0, max_x_);
+  m(1) = std::clamp(m(1), 0.0, max_y_);
   Mat4 P = Q_;
   for (int i = 0; i < X.cols(); ++i) {
     const Vec4 d = X.col(i) - m;
@@ -141,7 +158,8 @@ bool UkfCore::update(Belief4& b, const Vec2& z) const {
   b.x += K * (z - zm);
   b.P -= K * S * K.transpose();
   b.P = (0.5 * (b.P + b.P.transpose())).eval();  // eval: b.P and b.P^T alias
-  if (!b.P.allFinite() || b.P.diagonal().minCoeff() <= 0.0) {
+  // The linear shortcut never factors P, so check definiteness here.
+  if (!b.P.allFinite() || Eigen::LLT<Mat4>(b.P).info() != Eigen::Success) {
     repair_covariance(b.P);
     ok = false;
   }
@@ -167,10 +185,12 @@ void UkfBank::reset(const EstimatorSetup& setup) {
   beliefs_.assign(static_cast<size_t>(setup.count), Belief4{});
   last_tick_.assign(static_cast<size_t>(setup.count), -1);
   status_ = {};
+  tick_ = 0;
 }
 
 void UkfBank::step(int tick, std::span<const Measurement> zs, const TruthWindow*) {
   const UkfCore& core = core_.front();
+  tick_ = tick;
   for (size_t i = 0; i < beliefs_.size(); ++i) {
     if (last_tick_[i] < 0) continue;
     for (int t = last_tick_[i]; t < tick; ++t)
@@ -194,7 +214,7 @@ void UkfBank::step(int tick, std::span<const Measurement> zs, const TruthWindow*
 
 void UkfBank::forecast(int horizon, Forecast& out) const {
   const UkfCore& core = core_.front();
-  out.reset(last_tick_.empty() ? 0 : 0, setup_.count, horizon);
+  out.reset(tick_, setup_.count, horizon);
   for (int i = 0; i < setup_.count; ++i) {
     const auto ui = static_cast<size_t>(i);
     if (last_tick_[ui] < 0) {

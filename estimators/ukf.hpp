@@ -5,7 +5,10 @@
 // f (one tick of length dt): p' = p + v dt, then on each axis a position
 // outside [0, M] (M = W-1 or H-1) is mirrored and that velocity component
 // flips sign: the border reflection of the world, applied to every sigma
-// point, so the filter is non-linear near the walls. Process noise: white
+// point, so the filter is non-linear near the walls. (A sigma point that
+// travels further than M is folded back by repeated reflections; a predicted
+// mean outside the walls, possible when alpha < 1 makes the centre weight
+// negative, is projected back inside.) Process noise: white
 // noise acceleration with spectral density q, per axis
 //   Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]   (Bar-Shalom, Li & Kirubarajan,
 //   "Estimation with Applications to Tracking and Navigation", 2001, §6.2.2).
@@ -96,6 +99,7 @@ class UkfBank final : public Estimator {
   std::vector<UkfCore> core_;  // one element (the model), kept in a vector to allow reset
   std::vector<Belief4, Eigen::aligned_allocator<Belief4>> beliefs_;
   std::vector<int> last_tick_;  // -1: not tracked yet
+  int tick_ = 0;
   EstimatorStatus status_;
 };
 

@@ -222,12 +222,10 @@ TEST_P(EstimatorContract, RejectsNonFiniteAndUnknownMeasurements) {
   b->forecast(4, fb);
   expect_same(fa, fb);
   expect_well_formed(fa, kCount, 4);
-  if (!needs_truth_) {
-    EXPECT_FALSE(fa.valid(kCount - 1)) << "a non-finite measurement started a track";
-    // An estimator that reads measurements counts each rejection. (The oracle
-    // reads none; see the report.)
-    EXPECT_EQ(a_->status().rejected - b->status().rejected, 6);
-  }
+  if (!needs_truth_) EXPECT_FALSE(fa.valid(kCount - 1)) << "a non-finite measurement started a track";
+  // Every estimator counts each rejection, the oracle too (it checks the
+  // measurements it does not use).
+  EXPECT_EQ(a_->status().rejected - b->status().rejected, 6);
   EXPECT_EQ(a_->status().faults, b->status().faults);
 }
 

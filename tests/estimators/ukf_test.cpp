@@ -270,15 +270,14 @@ TEST(UkfReflection, ForecastMeansStayInsideTheGrid) {
   EXPECT_GT(outside_linear, 30);
 }
 
-// KNOWN PROBLEM (reported, not fixed): with alpha < 1 and kappa = 0 the
-// centre weight is negative (Wm0 = -3 for alpha = 0.5), so the predicted
-// mean is no longer a convex combination of reflected sigma points. Near a
-// wall a long forecast then diverges: from (8.6, v = 0.8) on [0, 9] the
-// velocity variance grows to ~100 within 13 ticks, sigma points get
-// velocities far above the grid size, cv_bounce's single reflection leaves
-// them outside, and the mean swings between -700 and +700 cells over 60
-// ticks. Enable with --gtest_also_run_disabled_tests.
-TEST(UkfReflection, DISABLED_ForecastMeansStayInsideTheGridForAlphaHalf) {
+// With alpha < 1 and kappa = 0 the centre weight is negative (Wm0 = -3 for
+// alpha = 0.5), so the predicted mean is no longer a convex combination of
+// reflected sigma points. Near a wall a long forecast used to diverge: from
+// (8.6, v = 0.8) on [0, 9] the velocity variance grows to ~100 within 13
+// ticks, sigma points outran a single reflection, and the mean swung between
+// -700 and +700 cells. cv_bounce now folds by repeated reflections and the
+// predicted mean is projected inside the walls.
+TEST(UkfReflection, ForecastMeansStayInsideTheGridForAlphaHalf) {
   UkfSettings s;
   s.alpha = 0.5;
   const UkfCore ukf(s, 1.0, 9.0, 6.0, kR);
