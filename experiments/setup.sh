@@ -19,11 +19,11 @@ for p in $PACKAGES; do
 done
 if [ -n "$missing" ]; then
   if [ "$(id -u)" = 0 ]; then
-    echo "setup: installing:$missing" >&2
+    echo "setup: installing (a few minutes on a new machine):$missing" >&2
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
+    apt-get update -q
     # shellcheck disable=SC2086
-    apt-get install -y -qq --no-install-recommends $missing >/dev/null
+    apt-get install -y -q --no-install-recommends $missing
   else
     echo "setup: missing packages; run as root:" >&2
     echo "  apt-get install -y$missing" >&2

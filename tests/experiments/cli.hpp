@@ -2,6 +2,7 @@
 #pragma once
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -24,9 +25,11 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
-/// A fresh empty directory under the build tree's temp area.
+/// A fresh empty directory of this process (ctest -j runs test cases as
+/// separate processes side by side, so the name carries the process id).
 inline std::filesystem::path fresh_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("foresight-test-" + name);
+  auto d = std::filesystem::temp_directory_path() /
+           ("foresight-test-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
