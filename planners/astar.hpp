@@ -5,23 +5,56 @@
 // (both orthogonal neighbours must be free of static cells). Heuristic:
 // Manhattan distance (4-connected) or octile distance (8-connected), both
 // consistent, so the first expansion of the goal is optimal on a static
-// map. Ties in f are broken towards larger g (deeper nodes first), then
-// towards the smaller cell index, so the search is deterministic.
+// map (its cost equals Dijkstra's). Open entries are popped in the order
+// (f ascending, g descending, cell index ascending): ties in f go to the
+// deeper node, then to the smaller index, so the search is deterministic.
 //
 // Time: a successor reached after d moves is rejected when the RiskMap's
-// layer d blocks it; with one layer (snapshot, swept) this is plain A* on a
-// static map, with arrival-time layers it is the paper's prediction-aware
-// A* (a 2-D search that checks each cell at its arrival tick; not optimal
-// in space-time, which is what space-time A* is for).
+// layer d blocks it (risk.blocked(index, d), per successor); with one layer
+// (snapshot, swept) this is plain A* on a static map, with arrival-time
+// layers it is the paper's prediction-aware A* (a 2-D search that checks
+// each cell at its arrival tick; not optimal in space-time, which is what
+// space-time A* is for). Closed cells are never reopened.
 //
-// Memory: one flat node array indexed by cell with a generation stamp (no
-// clearing between calls), a binary heap with lazy deletion; after the first
-// call on a grid of a given size, solve() allocates nothing.
+// 4-connected open list (integer costs; a two-bucket form of Dial's bucket
+// queue, Commun. ACM 12(11), 1969): every move costs 1 and changes the
+// Manhattan distance h by +-1, so a successor of a node with f = F has
+// f = F (a move towards the goal on that axis) or F + 2 (away). Since the
+// popped f never decreases, all open entries have f = F or F + 2, F being
+// the current minimum: two lists suffice. `level` holds f = F sorted by
+// (g, -index) with the next entry to pop at the back; the successors it
+// receives have g = g_popped + 1, above every entry left, and are appended
+// in decreasing index order, which keeps it sorted (O(1) push and pop).
+// `next` collects f = F + 2 unsorted; when `level` runs dry F += 2 and
+// `next` is sorted once and becomes `level`. An entry is one 64-bit key
+// (g << 32 | ~index). Each list holds each cell at most once (a second
+// entry at the same f would need a smaller g, i.e. a smaller f), so each
+// is sized at one entry per cell.
+//
+// 8-connected open list (costs 1 and sqrt 2, in double precision): a 4-ary
+// heap plus a stack kept sorted in pop order, sharing one buffer of 2
+// entries per cell. A pushed entry goes onto the stack when it comes before
+// the stack's top, else into the heap; a pop takes the better of the top
+// and the heap's root, so the order is exactly that of one priority queue.
+// Along ties in f the node expanded next is mostly the one just pushed,
+// which then never enters the heap. Deletion is lazy: entries superseded by
+// a better g or a closed cell are skipped on pop, and all dropped at once
+// (heap rebuilt, stack compacted in order) when the buffer is full; live
+// entries are at most one per open cell, so the buffer never overflows.
+//
+// Memory: one flat node array per connectivity indexed by cell, each node
+// tagged with a generation stamp (no clearing between calls), holding g, a
+// closed bit and the direction of the move from its parent (the parent is
+// index - offset[direction]). Row and column come from a multiply-shift
+// reciprocal of the width instead of a division. After the first call on a
+// grid of a given size and connectivity, solve() allocates nothing (the
+// result's path reuses its capacity).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "core/timer.hpp"
 #include "planners/planner.hpp"
 
 namespace foresight::planners {
@@ -34,29 +67,59 @@ class AStar final : public Planner {
   void clear() override;
 
  private:
-  struct Node {
+  // tag = generation << 4 | closed << 3 | direction from the parent (0..7).
+  static constexpr std::uint32_t kClosed = 8;
+  static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1;
+
+  // Nodes and entries are 64-bit words and doubles, no int fields: a store
+  // through an int may alias the RiskMap's int members, which would make the
+  // compiler reload them after every store of the inner loop.
+  // 4-connected: tag << 32 | g, g being the number of moves (the arrival depth).
+  using Node4 = std::uint64_t;
+  struct Node8 {
     double g;
-    std::int32_t parent;
-    std::int32_t depth;     // moves from the start
-    std::uint32_t seen;     // generation in which g is valid
-    std::uint32_t closed;   // generation in which the node was expanded
+    std::uint64_t info;  // tag << 32 | depth (moves from the start)
   };
-  struct Entry {
+  struct Entry8 {
     double f;
     double g;
-    std::int32_t index;
+    std::uint64_t index;
   };
-  static bool before(const Entry& a, const Entry& b) {  // a is popped first
-    if (a.f != b.f) return a.f < b.f;
-    if (a.g != b.g) return a.g > b.g;
-    return a.index < b.index;
+  static bool before(const Entry8& a, const Entry8& b) {  // a is popped first
+    // Bitwise, not short-circuit: ties in f are common and their outcome is
+    // unpredictable, so this avoids branches (and their mispredictions).
+    const bool gt = (a.g > b.g) | ((a.g == b.g) & (a.index < b.index));
+    return (a.f < b.f) | ((a.f == b.f) & gt);
   }
-  void push(const Entry& e);
-  Entry pop();
 
-  std::vector<Node> nodes_;
-  std::vector<Entry> heap_;
+  /// floor(index / width) for 0 <= index < cells, exact: (index * magic) >> shift.
+  struct RowOf {
+    std::uint64_t magic = 1;
+    int shift = 0;
+    int operator()(int index) const {
+      return static_cast<int>((static_cast<std::uint64_t>(index) * magic) >> shift);
+    }
+  };
+
+  std::uint32_t next_generation();
+  PlanStatus solve4(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                    const Stopwatch& clock, PlanResult& out);
+  PlanStatus solve8(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                    const Stopwatch& clock, PlanResult& out);
+  void heap_push(const Entry8& e);
+  Entry8 heap_pop();
+  void sift_down(size_t i, const Entry8& e);  // places e at or below slot i
+  void purge(std::uint32_t gen);  // drops superseded entries from heap and stack
+
+  int width_ = 0;
+  int cells_ = 0;
+  RowOf row_of_;
   std::uint32_t generation_ = 0;
+  std::vector<Node4> nodes4_;
+  std::vector<std::uint64_t> level_, next_;  // 4-connected open lists
+  std::vector<Node8> nodes8_;
+  std::vector<Entry8> heap_;  // 8-connected open list: heap at the front, stack at the back
+  size_t heap_size_ = 0, stack_size_ = 0;
 };
 
 }  // namespace foresight::planners
