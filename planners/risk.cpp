@@ -21,10 +21,15 @@ void RiskMap::reset(const Grid& grid, int layers) {
 }
 
 void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius,
-                         int layer) {
+                         int first, int count) {
   const Grid& g = *grid_;
+  count = std::min(count, layers_ - first);
+  if (count <= 0) return;
+  auto mark = [&](int index) {
+    for (int l = first; l < first + count; ++l) block(index, l);
+  };
   const Cell c = cell_of(mean);
-  if (g.in_bounds(c)) block(g.index(c), layer);
+  if (g.in_bounds(c)) mark(g.index(c));
   const double det = cov(0, 0) * cov(1, 1) - cov(0, 1) * cov(1, 0);
   if (!(det > 0.0) || !std::isfinite(det)) return;
   const double rx = std::min<double>(std::sqrt(gamma * cov(0, 0)), max_radius);
@@ -33,13 +38,14 @@ void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int ma
   const int x1 = std::min(g.width() - 1, static_cast<int>(std::floor(mean.x() + rx)));
   const int y0 = std::max(0, static_cast<int>(std::ceil(mean.y() - ry)));
   const int y1 = std::min(g.height() - 1, static_cast<int>(std::floor(mean.y() + ry)));
-  // Inverse of the 2x2 covariance.
+  // Inverse of the 2x2 covariance. (A per-row solution of the quadratic with
+  // memset runs measured slower on the paper's small gates.)
   const double ia = cov(1, 1) / det, ib = -cov(0, 1) / det, id = cov(0, 0) / det;
   for (int y = y0; y <= y1; ++y) {
     const double dy = y - mean.y();
     for (int x = x0; x <= x1; ++x) {
       const double dx = x - mean.x();
-      if (ia * dx * dx + 2.0 * ib * dx * dy + id * dy * dy <= gamma) block(g.index(x, y), layer);
+      if (ia * dx * dx + 2.0 * ib * dx * dy + id * dy * dy <= gamma) mark(g.index(x, y));
     }
   }
 }

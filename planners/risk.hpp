@@ -38,8 +38,10 @@ class RiskMap {
   void block(int index, int layer) {
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
   }
-  /// Marks the cells inside the gate of N(mean, cov) in `layer`.
-  void block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius, int layer);
+  /// Marks the cells inside the gate of N(mean, cov) in layers
+  /// first .. first + count - 1 (the gate is evaluated once for all).
+  void block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius, int first,
+                  int count = 1);
   /// Cells blocked by dynamic obstacles in a layer (for statistics).
   int dynamic_blocked(int layer) const;
 

@@ -35,10 +35,10 @@ void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   out.reset(grid, beyond_last_ ? h + 1 : h + 2);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
-    for (int k = 0; k <= h; ++k) {
-      out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k);
-      if (swap_guard_ && k + 1 <= h) out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k + 1);
-    }
+    // Tick k's gate goes into layer k, and with the swap guard into layer k + 1 too.
+    for (int k = 0; k <= h; ++k)
+      out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k,
+                     swap_guard_ && k + 1 <= h ? 2 : 1);
   }
 }
 

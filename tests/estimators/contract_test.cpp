@@ -222,7 +222,9 @@ TEST_P(EstimatorContract, RejectsNonFiniteAndUnknownMeasurements) {
   b->forecast(4, fb);
   expect_same(fa, fb);
   expect_well_formed(fa, kCount, 4);
-  if (!needs_truth_) EXPECT_FALSE(fa.valid(kCount - 1)) << "a non-finite measurement started a track";
+  if (!needs_truth_) {
+    EXPECT_FALSE(fa.valid(kCount - 1)) << "a non-finite measurement started a track";
+  }
   // Every estimator counts each rejection, the oracle too (it checks the
   // measurements it does not use).
   EXPECT_EQ(a_->status().rejected - b->status().rejected, 6);

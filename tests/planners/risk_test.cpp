@@ -3,6 +3,10 @@
 
 #include <cmath>
 
+#include <Eigen/LU>
+#include <boost/random/uniform_real_distribution.hpp>
+
+#include "core/random.hpp"
 #include "core/registry.hpp"
 #include "planners/planner.hpp"
 #include "planners/replan.hpp"
@@ -66,6 +70,41 @@ TEST(RiskMap, GateCoversCellsInsideTheEllipse) {
   r.reset(g, 1);
   r.block_gate(Vec2(10, 10), Mat2::Identity() * 100.0, chi2_2dof(0.95), 1, 0);
   EXPECT_EQ(blocked_in(r, 0), 9);
+}
+
+TEST(RiskMap, RowRunsEqualTheCellByCellTest) {
+  // The row-run fill against the definition, on seeded random gates.
+  Grid g(40, 30);
+  RiskMap m;
+  Rng rng(99);
+  boost::random::uniform_real_distribution<double> pos(-3.0, 43.0), sd(0.05, 4.0), rho(-0.95, 0.95);
+  int covered = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Vec2 mean(pos(rng), pos(rng) * 0.75);
+    const double sx = sd(rng), sy = sd(rng), r = rho(rng);
+    Mat2 c;
+    c << sx * sx, r * sx * sy, r * sx * sy, sy * sy;
+    const double gamma = chi2_2dof(0.9);
+    m.reset(g, 2);
+    m.block_gate(mean, c, gamma, 6, 0, 2);
+    const Mat2 inv = c.inverse();
+    const Cell mc = cell_of(mean);
+    for (int y = 0; y < g.height(); ++y)
+      for (int x = 0; x < g.width(); ++x) {
+        const Vec2 d = Vec2(x, y) - mean;
+        const double q = d.dot(inv * d);
+        const bool in_box = std::abs(d.x()) <= std::min(std::sqrt(gamma * c(0, 0)), 6.0) &&
+                            std::abs(d.y()) <= std::min(std::sqrt(gamma * c(1, 1)), 6.0);
+        const bool want = (q <= gamma && in_box) || (Cell{x, y} == mc);
+        const bool got = m.blocked(g.index(x, y), 0);
+        if (std::abs(q - gamma) > 1e-9) {  // exactly on the boundary, rounding decides
+          EXPECT_EQ(got, want) << k << " at " << x << "," << y;
+        }
+        EXPECT_EQ(got, m.blocked(g.index(x, y), 1));
+        covered += got;
+      }
+  }
+  EXPECT_GT(covered, 1000);
 }
 
 TEST(RiskMap, StaticCellsAreBlockedInEveryLayerAndLookupsClamp) {
