@@ -32,15 +32,6 @@ target_compile_options(foresight_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                        $<$<BOOL:${FORESIGHT_WERROR}>:-Werror>)
 
-# Version and host recorded with every result.
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE FORESIGHT_GIT OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0)
-  set(FORESIGHT_GIT "unknown")
-endif()
-
 add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(estimators)

@@ -4,7 +4,14 @@ target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
          SQLite::SQLite3 Threads::Threads
   PRIVATE foresight_warnings)
-configure_file(version.hpp.in ${PROJECT_BINARY_DIR}/generated/foresight_version.hpp @ONLY)
+# The version recorded with results: project version and `git describe`, refreshed at every build.
+add_custom_target(foresight_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${PROJECT_BINARY_DIR}/generated/foresight_version.hpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/foresight_version.hpp
+  COMMENT "foresight version")
+add_dependencies(foresight_experiments foresight_version)
 target_include_directories(foresight_experiments PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 add_executable(foresight main.cpp)
