@@ -75,15 +75,23 @@ void experiment_options(po::options_description& opts) {
       "override a value: /json/pointer=value (repeatable)");
 }
 
-ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins) {
-  if (!vm.count("experiment")) throw Usage("missing the experiment file");
+Overrides overrides_of(const po::variables_map& vm) {
   Overrides ov;
   if (vm.count("trials")) {
     ov.trials = vm["trials"].as<int>();
     if (ov.trials < 1) throw InputError("--trials", "expected a positive number of trials");
   }
   if (vm.count("set")) ov.sets = vm["set"].as<std::vector<std::string>>();
-  ExperimentSpec spec = load_experiment(vm["experiment"].as<std::string>(), ov, plugins);
+  return ov;
+}
+
+const std::string& experiment_file(const po::variables_map& vm) {
+  if (!vm.count("experiment")) throw Usage("missing the experiment file");
+  return vm["experiment"].as<std::string>();
+}
+
+ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins) {
+  ExperimentSpec spec = load_experiment(experiment_file(vm), overrides_of(vm), plugins);
   check_runnable(spec, plugins);
   return spec;
 }
@@ -98,11 +106,7 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
     std::cout << opts;
     return 0;
   }
-  if (!vm.count("experiment")) throw Usage("missing the experiment file");
-  Overrides ov;
-  if (vm.count("trials")) ov.trials = vm["trials"].as<int>();
-  if (vm.count("set")) ov.sets = vm["set"].as<std::vector<std::string>>();
-  const auto problems = find_problems(vm["experiment"].as<std::string>(), ov, plugins);
+  const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);
   if (!problems.empty()) {
     for (const auto& p : problems) std::cerr << "foresight: " << p << "\n";
     return 2;

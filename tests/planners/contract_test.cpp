@@ -5,21 +5,15 @@
 
 #include "core/random.hpp"
 #include "planners/planner.hpp"
+#include "tables.hpp"
 
 using namespace foresight;
 using namespace foresight::planners;
 
 namespace {
 
-struct Tables {
-  Registry<Planner> planners{"planner"};
-  Registry<RiskModel> risks{"risk"};
-  Registry<ReplanPolicy> policies{"replan"};
-  Tables() { register_plugins(planners, risks, policies); }
-};
-
-const Tables& tables() {
-  static Tables t;
+const foresight::testing::PlannerTables& tables() {
+  static foresight::testing::PlannerTables t;
   return t;
 }
 
@@ -32,9 +26,8 @@ std::vector<std::string> planner_names() {
 class PlannerContract : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<Planner> make() {
-    const PluginTable* t = &tables().planners;
-    TableLookup lookup = [t](std::string_view) { return t; };
-    return tables().planners.make(resolve_plugin("planner", json(GetParam()), {"t", ""}, lookup));
+    return tables().planners.make(
+        resolve_plugin("planner", json(GetParam()), {"t", ""}, tables().lookup()));
   }
 };
 

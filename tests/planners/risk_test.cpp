@@ -11,24 +11,14 @@
 #include "planners/planner.hpp"
 #include "planners/replan.hpp"
 #include "planners/risk_models.hpp"
+#include "tables.hpp"
 
 using namespace foresight;
 using namespace foresight::planners;
 
 namespace {
 
-struct Tables {
-  Registry<Planner> planners{"planner"};
-  Registry<RiskModel> risks{"risk"};
-  Registry<ReplanPolicy> policies{"replan"};
-  Tables() { register_plugins(planners, risks, policies); }
-  TableLookup lookup() const {
-    return [this](std::string_view k) -> const PluginTable* {
-      if (k == "planner") return &planners;
-      if (k == "risk") return &risks;
-      return &policies;
-    };
-  }
+struct Tables : foresight::testing::PlannerTables {
   std::unique_ptr<RiskModel> risk(const json& j) const {
     return risks.make(resolve_plugin("risk", j, {"t", ""}, lookup()));
   }
