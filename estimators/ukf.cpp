@@ -135,22 +135,33 @@ bool UkfCore::predict(Belief4& b) const {
 
 bool UkfCore::update(Belief4& b, const Vec2& z) const {
   bool ok = true;
-  MerweScaledSigmaPoints<4>::Points X;
-  if (!sp_.points(b.x, b.P, X)) {
-    ok = false;
-    repair_covariance(b.P);
-    if (!sp_.points(b.x, b.P, X)) return false;
-  }
-  // Measurement sigma points Z_i = h(X_i) = position of X_i.
-  Eigen::Matrix<double, 2, 9> Z = X.topRows<2>();
-  Vec2 zm = Vec2::Zero();
-  for (int i = 0; i < 9; ++i) zm += sp_.wm(i) * Z.col(i);
-  Mat2 S = Mat2::Identity() * (r_ * r_);
-  Eigen::Matrix<double, 4, 2> Pxz = Eigen::Matrix<double, 4, 2>::Zero();
-  for (int i = 0; i < 9; ++i) {
-    const Vec2 dz = Z.col(i) - zm;
-    S.noalias() += sp_.wc(i) * dz * dz.transpose();
-    Pxz.noalias() += sp_.wc(i) * (X.col(i) - b.x) * dz.transpose();
+  Vec2 zm;
+  Mat2 S;
+  Eigen::Matrix<double, 4, 2> Pxz;
+  if (s_.linear_shortcut) {
+    // h(x) = (px, py) is linear, so the unscented transform of redrawn sigma
+    // points gives exactly zm = H x, S = H P H^T + R, Pxz = P H^T.
+    zm = b.x.head<2>();
+    S = b.P.topLeftCorner<2, 2>() + Mat2::Identity() * (r_ * r_);
+    Pxz = b.P.leftCols<2>();
+  } else {
+    MerweScaledSigmaPoints<4>::Points X;
+    if (!sp_.points(b.x, b.P, X)) {
+      ok = false;
+      repair_covariance(b.P);
+      if (!sp_.points(b.x, b.P, X)) return false;
+    }
+    // Measurement sigma points Z_i = h(X_i) = position of X_i.
+    const Eigen::Matrix<double, 2, 9> Z = X.topRows<2>();
+    zm.setZero();
+    for (int i = 0; i < 9; ++i) zm += sp_.wm(i) * Z.col(i);
+    S = Mat2::Identity() * (r_ * r_);
+    Pxz.setZero();
+    for (int i = 0; i < 9; ++i) {
+      const Vec2 dz = Z.col(i) - zm;
+      S.noalias() += sp_.wc(i) * dz * dz.transpose();
+      Pxz.noalias() += sp_.wc(i) * (X.col(i) - b.x) * dz.transpose();
+    }
   }
   Eigen::LLT<Mat2> llt(S);
   if (llt.info() != Eigen::Success) return false;

@@ -22,7 +22,8 @@
 // exactly. Where every sigma point stays inside the walls the transform is
 // exactly linear, and `linear_shortcut` then uses x' = F x, P' = F P F^T + Q
 // (identical up to rounding, much cheaper: most obstacles are far from a
-// wall most of the time). A covariance whose Cholesky fails is symmetrised
+// wall most of the time); for the same reason (h is linear) the shortcut
+// also takes the update in its closed Kalman form. A covariance whose Cholesky fails is symmetrised
 // and its eigenvalues clamped; each repair counts as a fault.
 //
 // Parameters: q (typ. 1e-3 .. 0.1 cells^2/tick^3), alpha, beta, kappa, v0
