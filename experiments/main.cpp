@@ -96,16 +96,23 @@ ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins) {
   return spec;
 }
 
+// Parses a command whose one positional argument is the experiment file;
+// false when it printed its help.
+bool parse_experiment_command(const std::vector<std::string>& args,
+                              const po::options_description& opts, po::variables_map& vm) {
+  po::positional_options_description pos;
+  pos.add("experiment", 1);
+  vm = parse(args, opts, pos);
+  if (!vm.count("help")) return true;
+  std::cout << opts;
+  return false;
+}
+
 int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
   po::options_description opts("foresight validate");
   experiment_options(opts);
-  po::positional_options_description pos;
-  pos.add("experiment", 1);
-  auto vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    std::cout << opts;
-    return 0;
-  }
+  po::variables_map vm;
+  if (!parse_experiment_command(args, opts, vm)) return 0;
   const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);
   if (!problems.empty()) {
     for (const auto& p : problems) std::cerr << "foresight: " << p << "\n";
@@ -128,13 +135,8 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   opts.add_options()("out,o", po::value<std::string>(), "results directory")(
       "jobs,j", po::value<int>()->default_value(cores), "worker threads")(
       "force", "overwrite an existing results database")("quiet,q", "no progress output");
-  po::positional_options_description pos;
-  pos.add("experiment", 1);
-  auto vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    std::cout << opts;
-    return 0;
-  }
+  po::variables_map vm;
+  if (!parse_experiment_command(args, opts, vm)) return 0;
   const ExperimentSpec spec = load(vm, plugins);
   if (!vm.count("out")) throw Usage("missing --out DIR");
   const int jobs = vm["jobs"].as<int>();
