@@ -32,6 +32,14 @@ struct Moments {
   double half95() const { return n >= 2 ? kZ * std() / std::sqrt(static_cast<double>(n)) : std::nan(""); }
 };
 
+std::string fmt(double v, int digits) {
+  if (!std::isfinite(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+}  // namespace
+
 double median(std::vector<float>& v) {
   if (v.empty()) return std::nan("");
   const size_t h = v.size() / 2;
@@ -40,14 +48,6 @@ double median(std::vector<float>& v) {
   if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<long>(h)));
   return m;
 }
-
-std::string fmt(double v, int digits) {
-  if (!std::isfinite(v)) return "–";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
-}  // namespace
 
 std::pair<double, double> wilson95(long long k, long long n) {
   if (n <= 0) return {0.0, 1.0};

@@ -18,6 +18,9 @@
 
 namespace foresight::experiments {
 
+/// Median of `v` (reorders it); NaN when empty.
+double median(std::vector<float>& v);
+
 /// Wilson score interval for k successes in n trials, 95 %.
 std::pair<double, double> wilson95(long long k, long long n);
 

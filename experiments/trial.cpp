@@ -9,6 +9,7 @@
 #include "core/forecast.hpp"
 #include "core/random.hpp"
 #include "core/timer.hpp"
+#include "experiments/summary.hpp"
 
 namespace foresight::experiments {
 
@@ -144,15 +145,8 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   const auto st = estimator->status();
   res.filter_faults = st.faults;
   res.measurements_rejected = st.rejected;
-  if (!res.plan_times_ms.empty()) {
-    std::vector<float> t = res.plan_times_ms;
-    std::nth_element(t.begin(), t.begin() + static_cast<long>(t.size() / 2), t.end());
-    double med = t[t.size() / 2];
-    if (t.size() % 2 == 0) {
-      med = 0.5 * (med + *std::max_element(t.begin(), t.begin() + static_cast<long>(t.size() / 2)));
-    }
-    res.planning_time_ms_median = med;
-  }
+  std::vector<float> times = res.plan_times_ms;
+  res.planning_time_ms_median = median(times);
   return res;
 }
 
