@@ -119,6 +119,14 @@ ParamSpec plugin(std::string name, std::string kind, std::string default_type, s
 }
 }  // namespace param
 
+TableLookup lookup_in(std::vector<const PluginTable*> tables) {
+  return [tables = std::move(tables)](std::string_view kind) -> const PluginTable* {
+    for (const auto* t : tables)
+      if (t->kind() == kind) return t;
+    return nullptr;
+  };
+}
+
 void input_error(const Location& at, const std::string& what) {
   throw InputError(at.text(), what, at.pointer.empty() ? "/" : at.pointer);
 }

@@ -87,6 +87,10 @@ class PluginTable {
 /// Finds the table of a registry kind ("world", "estimator" ...), or nullptr.
 using TableLookup = std::function<const PluginTable*(std::string_view kind)>;
 
+/// A lookup over `tables`, matching each table's kind(). The tables must
+/// outlive the lookup.
+TableLookup lookup_in(std::vector<const PluginTable*> tables);
+
 /// Where a value came from, for error messages: the file and the JSON pointer.
 struct Location {
   std::string file;

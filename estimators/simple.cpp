@@ -67,16 +67,8 @@ void register_plugins(Registry<Estimator>& r) {
   r.add("last_observation", "last measurement, zero velocity: the classic A* baseline's knowledge",
         {}, [](const Params&) { return std::make_unique<LastObservation>(); });
   r.add("ukf", "unscented Kalman filter, constant velocity with border reflection (paper 2.2)",
-        UkfBank::params(), [](const Params& p) {
-          UkfSettings s;
-          s.q = p.number("q");
-          s.alpha = p.number("alpha");
-          s.beta = p.number("beta");
-          s.kappa = p.number("kappa");
-          s.v0 = p.number("v0");
-          s.linear_shortcut = p.boolean("linear_shortcut");
-          return std::make_unique<UkfBank>(s);
-        });
+        UkfBank::params(),
+        [](const Params& p) { return std::make_unique<UkfBank>(UkfSettings::from(p)); });
   r.add("oracle", "the true future positions: an upper bound for any filter",
         {param::number("std", 0.05, 1e-6, 10.0, "std of the reported covariance, cells")},
         [](const Params& p) { return std::make_unique<Oracle>(p.number("std")); });

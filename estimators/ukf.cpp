@@ -177,6 +177,17 @@ bool UkfCore::update(Belief4& b, const Vec2& z) const {
   return ok;
 }
 
+UkfSettings UkfSettings::from(const Params& p) {
+  UkfSettings s;
+  s.q = p.number("q");
+  s.alpha = p.number("alpha");
+  s.beta = p.number("beta");
+  s.kappa = p.number("kappa");
+  s.v0 = p.number("v0");
+  s.linear_shortcut = p.boolean("linear_shortcut");
+  return s;
+}
+
 ParamSpecs UkfBank::params() {
   return {
       param::number("q", 0.01, 0.0, 1e6, "process noise spectral density, cells^2/tick^3"),

@@ -64,6 +64,8 @@ struct UkfSettings {
   double alpha = 1.0, beta = 2.0, kappa = 0.0;
   double v0 = 1.0;
   bool linear_shortcut = true;
+  /// From the resolved parameters of UkfBank::params().
+  static UkfSettings from(const Params& p);
 };
 
 /// The UKF steps on one belief (exposed for tests and other banks).

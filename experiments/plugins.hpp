@@ -28,13 +28,7 @@ struct Plugins {
   std::vector<const PluginTable*> tables() const {
     return {&worlds, &motions, &sensors, &estimators, &risks, &planners, &policies};
   }
-  TableLookup lookup() const {
-    return [this](std::string_view kind) -> const PluginTable* {
-      for (const auto* t : tables())
-        if (t->kind() == kind) return t;
-      return nullptr;
-    };
-  }
+  TableLookup lookup() const { return lookup_in(tables()); }
 };
 
 /// Registers the built-in plugins of every folder into `p`.

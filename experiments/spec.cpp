@@ -12,9 +12,8 @@ namespace foresight::experiments {
 
 namespace {
 
-const std::vector<std::string> kTopKeys = {"name",   "description", "seed",  "trials",
-                                           "world",  "sensor",      "episode", "methods",
-                                           "zip",    "sweep",       "tables"};
+// Keys handled outside experiment_params(): sections with their own rules.
+const std::vector<std::string> kSectionKeys = {"episode", "methods", "zip", "sweep", "tables"};
 
 std::string dump_short(const json& v) {
   std::string s = v.dump();
@@ -268,9 +267,14 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   if (ov.trials > 0) doc["trials"] = ov.trials;
   spec.source = doc;
 
+  const ParamSpecs top_specs = experiment_params();
+  std::vector<std::string> top_keys;
+  for (const auto& p : top_specs) top_keys.push_back(p.name);
+  const size_t declared = top_keys.size();
+  top_keys.insert(top_keys.end(), kSectionKeys.begin(), kSectionKeys.end());
   for (auto it = doc.begin(); it != doc.end(); ++it) {
-    if (std::find(kTopKeys.begin(), kTopKeys.end(), it.key()) == kTopKeys.end()) {
-      const std::string hint = nearest(it.key(), kTopKeys);
+    if (std::find(top_keys.begin(), top_keys.end(), it.key()) == top_keys.end()) {
+      const std::string hint = nearest(it.key(), top_keys);
       input_error(root.child(it.key()), "unknown key '" + it.key() + "'" +
                                             (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
     }
@@ -312,9 +316,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
 
     // Resolve the configuration; errors name the pointer in the document.
     json top = json::object();
-    for (const char* k : {"name", "description", "seed", "trials", "world", "sensor"})
-      if (cdoc.contains(k)) top[k] = cdoc[k];
-    json r = resolve_params(experiment_params(), top, root, tables);
+    for (size_t k = 0; k < declared; ++k)
+      if (cdoc.contains(top_keys[k])) top[top_keys[k]] = cdoc[top_keys[k]];
+    json r = resolve_params(top_specs, top, root, tables);
     cfg.world = r["world"];
     cfg.sensor = r["sensor"];
     json ep = resolve_params(episode_params(), cdoc.value("episode", json::object()),

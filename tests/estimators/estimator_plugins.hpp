@@ -20,11 +20,7 @@ struct EstimatorPlugins {
   EstimatorPlugins(const EstimatorPlugins&) = delete;
   EstimatorPlugins& operator=(const EstimatorPlugins&) = delete;
 
-  TableLookup lookup() const {
-    return [this](std::string_view kind) -> const PluginTable* {
-      return kind == "estimator" ? &estimators : nullptr;
-    };
-  }
+  TableLookup lookup() const { return lookup_in({&estimators}); }
   /// Resolves `given` ({"type": NAME, ...} or "NAME") and builds the estimator.
   std::unique_ptr<Estimator> make(const json& given) const {
     return estimators.make(

@@ -89,14 +89,7 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
   const int M = static_cast<int>(world.obstacles().size());
   const int W = world.grid().width(), H = world.grid().height();
   bank->reset({W, H, M, 1.0, sensor.noise_std()});
-  UkfSettings s;
-  s.q = resolved.at("q");
-  s.alpha = resolved.at("alpha");
-  s.beta = resolved.at("beta");
-  s.kappa = resolved.at("kappa");
-  s.v0 = resolved.at("v0");
-  s.linear_shortcut = resolved.at("linear_shortcut");
-  const UkfCore core(s, 1.0, W - 1, H - 1, sensor.noise_std());
+  const UkfCore core(UkfSettings::from(Params(resolved)), 1.0, W - 1, H - 1, sensor.noise_std());
 
   std::vector<Belief4, Eigen::aligned_allocator<Belief4>> b(static_cast<size_t>(M));
   std::vector<int> last(static_cast<size_t>(M), -1);

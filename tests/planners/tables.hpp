@@ -11,14 +11,7 @@ struct PlannerTables {
   Registry<planners::RiskModel> risks{"risk"};
   Registry<planners::ReplanPolicy> policies{"replan"};
   PlannerTables() { planners::register_plugins(planners, risks, policies); }
-  TableLookup lookup() const {
-    return [this](std::string_view k) -> const PluginTable* {
-      if (k == "planner") return &planners;
-      if (k == "risk") return &risks;
-      if (k == "replan") return &policies;
-      return nullptr;
-    };
-  }
+  TableLookup lookup() const { return lookup_in({&planners, &risks, &policies}); }
 };
 
 }  // namespace foresight::testing

@@ -22,14 +22,7 @@ struct WorldPlugins {
   WorldPlugins(const WorldPlugins&) = delete;
   WorldPlugins& operator=(const WorldPlugins&) = delete;
 
-  TableLookup lookup() const {
-    return [this](std::string_view kind) -> const PluginTable* {
-      if (kind == "world") return &worlds;
-      if (kind == "motion") return &motions;
-      if (kind == "sensor") return &sensors;
-      return nullptr;
-    };
-  }
+  TableLookup lookup() const { return lookup_in({&worlds, &motions, &sensors}); }
 
   /// Resolves `given` as a plugin of `kind` at the root of "test.json".
   json resolve(std::string_view kind, const json& given) const {
