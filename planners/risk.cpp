@@ -8,8 +8,9 @@ namespace foresight::planners {
 
 double chi2_2dof(double p) { return -2.0 * std::log1p(-p); }
 
-void RiskMap::reset(const Grid& grid, int layers) {
+void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
   grid_ = &grid;
+  forecast_ = forecast;
   size_ = grid.size();
   layers_ = std::max(layers, 1);
   last_ = layers_ - 1;

@@ -26,8 +26,12 @@ namespace foresight::planners {
 class RiskMap {
  public:
   /// Sizes for `layers` layers over `grid` and fills every layer with the static cells.
-  void reset(const Grid& grid, int layers);
+  /// `forecast` (optional) is the forecast the layers were built from, kept as a
+  /// view for planners that work in continuous space (it must outlive the map's use).
+  void reset(const Grid& grid, int layers, const Forecast* forecast = nullptr);
   const Grid& grid() const { return *grid_; }
+  /// The forecast behind the layers, or nullptr when the map was built without one.
+  const Forecast* forecast() const { return forecast_; }
   int layers() const { return layers_; }
   /// True when layer k (clamped) blocks cell `index`.
   bool blocked(int index, int k) const {
@@ -47,6 +51,7 @@ class RiskMap {
 
  private:
   const Grid* grid_ = nullptr;
+  const Forecast* forecast_ = nullptr;
   int size_ = 0;
   int layers_ = 0;
   int last_ = 0;

@@ -3,7 +3,7 @@
 namespace foresight::planners {
 
 void SnapshotRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
-  out.reset(grid, 1);
+  out.reset(grid, 1, &f);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     const Cell c = cell_of(f.mean(0, i));
@@ -16,7 +16,7 @@ SweptRisk::SweptRisk(const Params& p)
       max_radius_(int(p.integer("max_radius"))) {}
 
 void SweptRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
-  out.reset(grid, 1);
+  out.reset(grid, 1, &f);
   const int h = std::min(horizon_, f.horizon());
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
@@ -32,7 +32,7 @@ ArrivalTimeRisk::ArrivalTimeRisk(const Params& p)
 void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
   const int h = std::min(horizon_, f.horizon());
   // Layers 0..h, plus a static-only layer h+1 for "beyond the horizon is free".
-  out.reset(grid, beyond_last_ ? h + 1 : h + 2);
+  out.reset(grid, beyond_last_ ? h + 1 : h + 2, &f);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     // Tick k's gate goes into layer k, and with the swap guard into layer k + 1 too.
