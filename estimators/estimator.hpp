@@ -12,6 +12,7 @@
 // where possible and counted in status().
 #pragma once
 
+#include <cstdint>
 #include <span>
 
 #include "core/forecast.hpp"
@@ -27,11 +28,13 @@ struct EstimatorSetup {
   int count = 0;              // obstacles, ids 0..count-1
   double dt = 1.0;            // seconds per tick
   double measurement_std = 0.3;  // sensor position noise per axis, cells
+  std::uint64_t seed = 1;        // the trial's estimator stream (particle filters)
 };
 
 /// What a filter bank can do and needs.
 struct EstimatorCapabilities {
   bool needs_truth = false;  // reads the true future (oracle): gets a TruthWindow each step
+  bool position_measurements = true;  // takes the position measurements trial sensors make
 };
 
 /// Counters of trouble, reported as results (never exceptions).

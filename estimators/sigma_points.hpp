@@ -14,6 +14,13 @@
 // non-negative covariance weights (so the predicted covariance stays
 // positive semi-definite). Small alpha (1e-3) gives large negative weights
 // and loses precision.
+//
+// Julier's symmetric set (S. J. Julier & J. K. Uhlmann, "A new extension of
+// the Kalman filter to nonlinear systems", SPIE AeroSense 1997):
+//   X_0 = m, X_{+-i} = m +/- sqrt(n + kappa) L_i,
+//   W_0 = kappa / (n + kappa), W_i = 1 / (2 (n + kappa)), Wc = Wm;
+// it is the Merwe set with alpha = 1, beta = 0 (kappa = 3 - n matches the
+// fourth moments of a Gaussian; kappa = 0 drops the centre point).
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -57,5 +64,11 @@ struct MerweScaledSigmaPoints {
   double alpha, beta, kappa;
   double lambda, scale, wm0, wc0, wi;
 };
+
+/// Julier's set, as a Merwe set with alpha = 1 and beta = 0.
+template <int N>
+MerweScaledSigmaPoints<N> julier_sigma_points(double kappa) {
+  return MerweScaledSigmaPoints<N>(1.0, 0.0, kappa);
+}
 
 }  // namespace foresight::estimators

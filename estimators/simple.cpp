@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "estimators/ukf.hpp"
+#include "estimators/filter.hpp"
 
 namespace foresight::estimators {
 
@@ -66,9 +66,7 @@ void Oracle::forecast(int horizon, Forecast& out) const {
 void register_plugins(Registry<Estimator>& r) {
   r.add("last_observation", "last measurement, zero velocity: the classic A* baseline's knowledge",
         {}, [](const Params&) { return std::make_unique<LastObservation>(); });
-  r.add("ukf", "unscented Kalman filter, constant velocity with border reflection (paper 2.2)",
-        UkfBank::params(),
-        [](const Params& p) { return std::make_unique<UkfBank>(UkfSettings::from(p)); });
+  register_filters(r);
   r.add("oracle", "the true future positions: an upper bound for any filter",
         {param::number("std", 0.05, 1e-6, 10.0, "std of the reported covariance, cells")},
         [](const Params& p) { return std::make_unique<Oracle>(p.number("std")); });

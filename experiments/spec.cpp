@@ -465,7 +465,11 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
       const Location at = root.child("methods").child(m);
       auto risk = plugins.risks.make(ms.risk);
       auto planner = plugins.planners.make(ms.planner);
-      (void)plugins.estimators.make(ms.estimator);
+      auto estimator = plugins.estimators.make(ms.estimator);
+      if (!estimator->capabilities().position_measurements)
+        input_error(at.child("estimator").child("measurement"),
+                    "trial sensors measure positions; this estimator expects other measurements" +
+                        in_cfg);
       (void)plugins.policies.make(ms.replan);
       if (risk->timed() && !planner->capabilities().timed)
         input_error(at.child("planner"), "planner '" + ms.planner["type"].get<std::string>() +

@@ -43,7 +43,8 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   worlds::World& world = *maybe_world;
   const Grid& grid = world.grid();
   const int n = static_cast<int>(world.obstacles().size());
-  estimator->reset({grid.width(), grid.height(), n, 1.0, sensor->noise_std()});
+  estimator->reset({grid.width(), grid.height(), n, 1.0, sensor->noise_std(),
+                    derive_seed(spec.seed, ucfg, utrial, "estimator")});
   const bool needs_truth = estimator->capabilities().needs_truth;
   const int horizon = risk->horizon();
 

@@ -32,7 +32,6 @@
 #include "core/forecast.hpp"
 #include "core/random.hpp"
 #include "estimators/simple.hpp"
-#include "estimators/ukf.hpp"
 #include "experiments/plugins.hpp"
 #include "planners/astar.hpp"
 #include "planners/risk_models.hpp"
@@ -117,6 +116,14 @@ void plan_counters(benchmark::State& state, long long expansions, long long foun
       benchmark::Counter(static_cast<double>(found), benchmark::Counter::kAvgIterations);
 }
 
+// The registered `ukf` with its defaults (the paper's UKF-A* estimator).
+std::unique_ptr<estimators::Estimator> default_ukf() {
+  static experiments::Plugins plugins;
+  if (plugins.estimators.plugins().empty()) experiments::register_builtin(plugins);
+  return plugins.estimators.make(
+      resolve_plugin("estimator", "ukf", Location{"bench", ""}, plugins.lookup()));
+}
+
 // ---- whole steps ---------------------------------------------------------
 
 template <class Est, class Risk>
@@ -144,7 +151,8 @@ void whole_step(benchmark::State& state, Est& est, const Risk& risk_model, int h
 
 void BM_StepUkfArrival(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr = default_ukf();
+  estimators::Estimator& ukf = *ukf_ptr;
   const ArrivalTimeRisk risk(Params(arrival_spec(h)));
   whole_step(state, ukf, risk, h);
 }
@@ -181,7 +189,8 @@ void estimator_step(benchmark::State& state, Est& est) {
 }
 
 void BM_UkfStep(benchmark::State& state) {
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr = default_ukf();
+  estimators::Estimator& ukf = *ukf_ptr;
   estimator_step(state, ukf);
 }
 BENCHMARK(BM_UkfStep)->Iterations(kSteps)->Unit(benchmark::kMicrosecond);
@@ -204,7 +213,8 @@ void estimator_forecast(benchmark::State& state, Est& est, int horizon) {
 }
 
 void BM_UkfForecast(benchmark::State& state) {
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr = default_ukf();
+  estimators::Estimator& ukf = *ukf_ptr;
   estimator_forecast(state, ukf, static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_UkfForecast)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
@@ -252,7 +262,8 @@ void risk_build(benchmark::State& state, const std::vector<Forecast>& forecasts,
 void BM_ArrivalRiskBuild(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
   Sim sim;
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr = default_ukf();
+  estimators::Estimator& ukf = *ukf_ptr;
   const auto forecasts = record_forecasts(sim, ukf, h);
   risk_build(state, forecasts, sim.grid(),
              ArrivalTimeRisk(Params(arrival_spec(h, state.range(1) != 0))));
@@ -293,7 +304,8 @@ void plan_only(benchmark::State& state, const std::vector<Forecast>& forecasts, 
 void BM_AStarArrival(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
   Sim sim;
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr = default_ukf();
+  estimators::Estimator& ukf = *ukf_ptr;
   const auto forecasts = record_forecasts(sim, ukf, h);
   plan_only(state, forecasts, sim.grid(), ArrivalTimeRisk(Params(arrival_spec(h))));
 }

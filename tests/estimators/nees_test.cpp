@@ -28,7 +28,7 @@
 #include <gtest/gtest.h>
 
 #include "core/random.hpp"
-#include "estimators/ukf.hpp"
+#include "estimators/filter.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 #include "tests/worlds/plugins_fixture.hpp"
 #include "worlds/world.hpp"
@@ -89,9 +89,11 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
   const int M = static_cast<int>(world.obstacles().size());
   const int W = world.grid().width(), H = world.grid().height();
   bank->reset({W, H, M, 1.0, sensor.noise_std()});
-  const UkfCore core(UkfSettings::from(Params(resolved)), 1.0, W - 1, H - 1, sensor.noise_std());
-
-  std::vector<Belief4, Eigen::aligned_allocator<Belief4>> b(static_cast<size_t>(M));
+  // The shadow filters: the same filter, one track each, through the single-track interface.
+  const FilterContext ctx{double(W - 1), double(H - 1), sensor.noise_std(), 1};
+  std::vector<std::unique_ptr<Filter>> b;
+  for (int i = 0; i < M; ++i)
+    b.push_back(make_filter(resolved.at("type").get<std::string>(), Params(resolved), ctx));
   std::vector<int> last(static_cast<size_t>(M), -1);
   std::vector<int> bounced(static_cast<size_t>(M), std::numeric_limits<int>::min() / 2);
   NeesStats st;
@@ -112,10 +114,10 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
     for (const Measurement& m : z) {  // what UkfBank::step does, on the full state
       const auto i = static_cast<size_t>(m.id);
       if (last[i] < 0) {
-        b[i] = core.init(m.z);
+        b[i]->start(m.z);
       } else {
-        for (int k = last[i]; k < t; ++k) st.faults += !core.predict(b[i]);
-        st.faults += !core.update(b[i], m.z);
+        for (int k = last[i]; k < t; ++k) st.faults += b[i]->predict(1.0) != Outcome::ok;
+        st.faults += b[i]->update(m.z) != Outcome::ok;
       }
       last[i] = t;
     }
@@ -123,8 +125,9 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
     for (int i = 0; i < M; ++i) {
       const auto ui = static_cast<size_t>(i);
       if (last[ui] != t) continue;  // not measured this tick (never, with detection 1)
-      if ((f.mean(0, i) - b[ui].x.head<2>()).cwiseAbs().maxCoeff() > 1e-12 ||
-          (f.cov(0, i) - b[ui].P.topLeftCorner<2, 2>()).cwiseAbs().maxCoeff() > 1e-12)
+      const TrackEstimate est = b[ui]->estimate();
+      if ((f.mean(0, i) - est.x.head<2>()).cwiseAbs().maxCoeff() > 1e-12 ||
+          (f.cov(0, i) - est.P.topLeftCorner<2, 2>()).cwiseAbs().maxCoeff() > 1e-12)
         ++st.bank_mismatches;
     }
     if (t < run.burn_in) continue;
@@ -135,8 +138,10 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
       if (last[ui] != t) continue;
       const worlds::Obstacle& o = world.obstacles()[ui];
       const Vec4 truth(o.p.x(), o.p.y(), o.v.x(), o.v.y());
-      const Vec4 e = b[ui].x - truth;
-      const double nees = e.dot(b[ui].P.llt().solve(e));
+      const TrackEstimate est = b[ui]->estimate();
+      const Vec4 e = est.x.head<4>() - truth;
+      const Mat4 P = est.P.topLeftCorner<4, 4>();
+      const double nees = e.dot(P.llt().solve(e));
       double to_wall = std::numeric_limits<double>::infinity();
       for (int a = 0; a < 2; ++a) {
         if (o.v(a) == 0.0) continue;

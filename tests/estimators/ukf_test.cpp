@@ -1,4 +1,4 @@
-// The UKF (estimators/ukf.hpp): agreement with a textbook Kalman filter on
+// The UKF (estimators/filters.hpp) on the paper's bounded-CV model: agreement with a textbook Kalman filter on
 // the linear model, the linear shortcut against the full unscented
 // transform, the border reflection, covariance repair and the bank's
 // bookkeeping.
@@ -21,7 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "core/random.hpp"
-#include "estimators/ukf.hpp"
+#include "estimators/filters.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 #include "worlds/axis_bounce.hpp"
 
@@ -36,16 +36,49 @@ double max_abs(const Eigen::MatrixBase<Derived>& a) {
   return a.cwiseAbs().maxCoeff();
 }
 
+// ---- the bounded-CV UKF with a fixed step, as the bank runs it ----------
+
+using Belief4 = Gaussian<4>;
+
+struct UkfSettings {
+  double q = 0.01;
+  double alpha = 1.0, beta = 2.0, kappa = 0.0;
+  double v0 = 1.0;
+  bool linear_shortcut = true;
+};
+
+class UkfCore {
+ public:
+  UkfCore(const UkfSettings& s, double dt, double max_x, double max_y, double r)
+      : f_(CvBounceModel{s.q, max_x, max_y}, PositionMeasurement{r}, settings(s)), dt_(dt) {}
+  bool predict(Belief4& b) const { return f_.predict(b, dt_) == Outcome::ok; }
+  bool update(Belief4& b, const Vec2& z) const { return f_.update(b, z) == Outcome::ok; }
+  Belief4 init(const Vec2& z) const { return f_.init(z); }
+
+ private:
+  static FilterSettings settings(const UkfSettings& s) {
+    FilterSettings f;
+    f.alpha = s.alpha;
+    f.beta = s.beta;
+    f.kappa = s.kappa;
+    f.v0 = s.v0;
+    f.linear_shortcut = s.linear_shortcut;
+    return f;
+  }
+  Ukf<CvBounceModel, PositionMeasurement> f_;
+  double dt_;
+};
+
 // ---- a textbook Kalman filter on the constant-velocity model ------------
 
-struct Kf {
+struct TextbookKf {
   Mat4 F, Q;
   Eigen::Matrix<double, 2, 4> H;
   Mat2 R;
   Vec4 x;
   Mat4 P;
 
-  Kf(double q, double dt, double r, const Vec2& z0, double v0) {
+  TextbookKf(double q, double dt, double r, const Vec2& z0, double v0) {
     F = Mat4::Identity();
     F.topRightCorner<2, 2>() = dt * Mat2::Identity();  // [[I, dt I], [0, I]]
     Q = white_noise_acceleration(q, dt);
@@ -122,7 +155,7 @@ TEST_P(UkfEqualsKf, FarFromTheWalls) {
 
   const Vec2 z0 = measure();
   Belief4 b = ukf.init(z0);
-  Kf kf(s.q, dt, kR, z0, s.v0);
+  TextbookKf kf(s.q, dt, kR, z0, s.v0);
   ASSERT_LT(max_abs(b.x - kf.x), kEqual);
   ASSERT_LT(max_abs(b.P - kf.P), kEqual);
   for (int k = 1; k <= 100; ++k) {
@@ -296,7 +329,6 @@ TEST(UkfReflection, ForecastMeansStayInsideTheGridForAlphaHalf) {
 
 // ---- repair_covariance -------------------------------------------------
 
-bool positive_definite(const Mat4& P) { return Eigen::LLT<Mat4>(P).info() == Eigen::Success; }
 
 Mat4 rotation() {
   // An orthonormal matrix from a fixed QR, so the test matrices are full.

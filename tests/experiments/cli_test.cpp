@@ -164,8 +164,10 @@ TEST(Cli, ListShowsEveryKind) {
   for (const auto& e : j["estimator"])
     if (e["name"] == "ukf") {
       ukf = true;
-      EXPECT_EQ(e["params"][0]["name"], "q");
-      EXPECT_EQ(e["params"][0]["type"], "number");
+      EXPECT_EQ(e["params"][0]["name"], "motion");
+      EXPECT_EQ(e["params"][0]["type"], "string");
+      EXPECT_EQ(e["params"][2]["name"], "q");
+      EXPECT_EQ(e["params"][2]["type"], "number");
     }
   EXPECT_TRUE(ukf);
 }
