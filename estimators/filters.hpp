@@ -44,6 +44,11 @@
 //       size 1 / sum w^2 falls under `resample_threshold` N. All draws come
 //       from the filter's own seeded Boost generator. A likelihood that
 //       underflows for every particle resets the weights to uniform (a fault).
+//       A measurement outside the 1 - 1e-6 gate of every particle means the
+//       cloud lost the target (after a long gap in time, or a manoeuvre the
+//       model cannot follow): the cloud restarts from that measurement, as at
+//       track start (a fault). Without it a bootstrap filter whose cloud was
+//       spread over hundreds of cells by a gap keeps one particle's velocity.
 #pragma once
 
 #include <cstdint>
@@ -382,6 +387,10 @@ class Pf {
  public:
   static constexpr int N = M::kDim;
   using Belief = ParticleSet<N>;
+  /// Squared Mahalanobis distance of the measurement from the nearest
+  /// particle beyond which the cloud has lost the target: chi-square, 2 dof,
+  /// 1 - 1e-6 (-2 ln 1e-6).
+  static constexpr double kLostGate = 27.631021115928547;
 
   Pf(M m, Z z, const FilterSettings& s) : m_(m), z_(z), s_(s), rng_(make_rng(s.seed)) {
     const int n = std::max(s.particles, 1);
@@ -418,6 +427,10 @@ class Pf {
       const Vec2d r = z_.residual(z, z_.template h<N>(VecN<N>(b.X.col(i))));
       q_(i) = r.dot(Rinv_ * r);
       qmin = std::min(qmin, q_(i));
+    }
+    if (!(qmin <= kLostGate)) {  // no particle near the measurement: the cloud lost the target
+      b = init(z);
+      return Outcome::repaired;
     }
     double sum = 0.0;
     for (int i = 0; i < n; ++i) sum += (b.w(i) *= std::exp(-0.5 * (q_(i) - qmin)));

@@ -21,11 +21,12 @@ struct EstimatorPlugins {
   EstimatorPlugins& operator=(const EstimatorPlugins&) = delete;
 
   TableLookup lookup() const { return lookup_in({&estimators}); }
-  /// Resolves `given` ({"type": NAME, ...} or "NAME") and builds the estimator.
-  std::unique_ptr<Estimator> make(const json& given) const {
-    return estimators.make(
-        resolve_plugin("estimator", given, Location{"test.json", ""}, lookup()));
+  /// Resolves `given` ({"type": NAME, ...} or "NAME"): every default filled in.
+  json resolve(const json& given) const {
+    return resolve_plugin("estimator", given, Location{"test.json", ""}, lookup());
   }
+  /// Resolves `given` and builds the estimator.
+  std::unique_ptr<Estimator> make(const json& given) const { return estimators.make(resolve(given)); }
 };
 
 }  // namespace foresight::estimators::testing
