@@ -1,6 +1,7 @@
 // The foresight command line (DESIGN.md §4).
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "experiments/run.hpp"
 #include "experiments/spec.hpp"
 #include "experiments/summary.hpp"
+#include "experiments/track.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -28,6 +30,8 @@ const char* kUsage =
     "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
     "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
     "  list [--json | --markdown]\n"
+    "  track --estimator NAME --measurements FILE.csv [--set k=v]... [--predict K] [--dt S]\n"
+    "        [--sensor X,Y]\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 struct Usage : std::runtime_error {
@@ -175,6 +179,44 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   return 0;
 }
 
+int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight track");
+  opts.add_options()("help,h", "this help")("estimator,e", po::value<std::string>(),
+                                            "filter: kf, ekf, ukf, aukf or pf")(
+      "measurements,m", po::value<std::string>(), "CSV with t,id,x,y or t,id,range,bearing")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "estimator parameter key=value (repeatable)")(
+      "predict", po::value<int>()->default_value(0), "predicted positions per row, K")(
+      "dt", po::value<double>()->default_value(0.0),
+      "prediction step, s (default: each id's last sampling interval)")(
+      "sensor", po::value<std::string>(), "sensor position X,Y for range and bearing");
+  const po::variables_map vm = parse(args, opts, {});
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  TrackOptions o;
+  if (!vm.count("estimator")) throw Usage("missing --estimator NAME");
+  if (!vm.count("measurements")) throw Usage("missing --measurements FILE.csv");
+  o.estimator = vm["estimator"].as<std::string>();
+  o.measurements = vm["measurements"].as<std::string>();
+  if (vm.count("set")) o.sets = vm["set"].as<std::vector<std::string>>();
+  o.predict = vm["predict"].as<int>();
+  o.dt = vm["dt"].as<double>();
+  if (vm.count("sensor")) {
+    const std::string s = vm["sensor"].as<std::string>();
+    double x = 0, y = 0;
+    char extra = 0;
+    if (std::sscanf(s.c_str(), "%lf,%lf%c", &x, &y, &extra) != 2 || !std::isfinite(x) ||
+        !std::isfinite(y))
+      throw InputError("--sensor", "expected X,Y, got '" + s + "'");
+    o.has_sensor = true;
+    o.sensor = Vec2(x, y);
+  }
+  run_track(o, plugins, std::cout, std::cerr);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -189,6 +231,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return cmd_run(args, plugins, command);
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "list") return cmd_list(args, plugins);
+    if (cmd == "track") return cmd_track(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;
