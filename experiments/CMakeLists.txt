@@ -1,4 +1,4 @@
-add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp track.cpp)
+add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp track.cpp tracking.cpp pedestrians.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners

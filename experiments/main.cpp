@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include <boost/program_options.hpp>
@@ -17,6 +18,8 @@
 #include "experiments/spec.hpp"
 #include "experiments/summary.hpp"
 #include "experiments/track.hpp"
+#include "experiments/pedestrians.hpp"
+#include "experiments/tracking.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -112,11 +115,47 @@ bool parse_experiment_command(const std::vector<std::string>& args,
   return false;
 }
 
+// The studies that are not planning experiments, by their "kind".
+struct Study {
+  std::optional<TrackingSpec> tracking;
+  std::optional<PedestrianSpec> pedestrians;
+  bool any() const { return tracking || pedestrians; }
+};
+
+Study load_study(const po::variables_map& vm, const Plugins& plugins) {
+  const std::string& file = experiment_file(vm);
+  json doc = read_json_file(file);
+  Study st;
+  if (!is_tracking(doc) && !is_pedestrians(doc)) return st;
+  const Overrides ov = overrides_of(vm);
+  for (const auto& s : ov.sets) apply_set(doc, s);
+  if (is_tracking(doc)) st.tracking.emplace(load_tracking(file, doc, ov.trials, plugins));
+  else st.pedestrians.emplace(load_pedestrians(file, doc, plugins));
+  return st;
+}
+
 int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
   po::options_description opts("foresight validate");
   experiment_options(opts);
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
+  const Study st = load_study(vm, plugins);
+  if (st.pedestrians) {
+    std::cout << st.pedestrians->file << ": ok: pedestrians study, " << st.pedestrians->scenes.size()
+              << " scene(s) x " << st.pedestrians->filters.size() << " filter(s) + the baseline\n";
+    return 0;
+  }
+  if (const auto& study = st.tracking) {
+    std::cout << study->file << ": ok: tracking study, " << study->scenarios.size()
+              << " scenario(s) x " << study->filters.size() << " filter(s) x " << study->trials
+              << " run(s)\n";
+    for (const auto& sc : study->scenarios)
+      for (size_t f = 0; f < sc.estimators.size(); ++f)
+        if (sc.estimators[f].is_null())
+          std::cout << "  not run: " << sc.label << " x " << study->filters[f] << ": "
+                    << sc.not_applicable[f] << "\n";
+    return 0;
+  }
   const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);
   if (!problems.empty()) {
     for (const auto& p : problems) std::cerr << "foresight: " << p << "\n";
@@ -141,7 +180,9 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
       "force", "overwrite an existing results database")("quiet,q", "no progress output");
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
-  const ExperimentSpec spec = load(vm, plugins);
+  const Study study = load_study(vm, plugins);
+  std::optional<ExperimentSpec> planning;
+  if (!study.any()) planning.emplace(load(vm, plugins));
   if (!vm.count("out")) throw Usage("missing --out DIR");
   const int jobs = vm["jobs"].as<int>();
   if (jobs < 1) throw InputError("--jobs", "expected at least 1 job");
@@ -163,16 +204,29 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "summary.json", "summary.md"})
     fs::remove(out / f, ec);
 
-  std::vector<TrialResult> results;
-  {
-    Recorder recorder(db.string(), spec, command);
-    ProgressReporter reporter(::isatty(STDERR_FILENO) != 0);
-    ProgressFn progress;
-    if (!vm.count("quiet")) progress = [&](long long d, long long t) { reporter(d, t); };
-    results = run_experiment(plugins, spec, jobs, &recorder, progress);
+  ProgressReporter reporter(::isatty(STDERR_FILENO) != 0);
+  ProgressFn progress;
+  if (!vm.count("quiet")) progress = [&](long long d, long long t) { reporter(d, t); };
+  json summary;
+  std::string md;
+  if (study.tracking) {
+    const auto runs = run_tracking_study(*study.tracking, jobs, db.string(), command, progress);
+    summary = summarize_tracking(*study.tracking, runs);
+    md = tracking_markdown(*study.tracking, summary);
+  } else if (study.pedestrians) {
+    const auto scores = run_pedestrians(*study.pedestrians, jobs, db.string(), command, progress);
+    summary = summarize_pedestrians(*study.pedestrians, scores);
+    md = pedestrians_markdown(*study.pedestrians, summary);
+  } else {
+    const ExperimentSpec& spec = *planning;
+    std::vector<TrialResult> results;
+    {
+      Recorder recorder(db.string(), spec, command);
+      results = run_experiment(plugins, spec, jobs, &recorder, progress);
+    }
+    summary = summarize(spec, results);
+    md = summary_markdown(spec, summary);
   }
-  const json summary = summarize(spec, results);
-  const std::string md = summary_markdown(spec, summary);
   write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   write_file_atomic(out / "summary.md", md);
   std::cout << md;

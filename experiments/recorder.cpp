@@ -37,7 +37,26 @@ CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INT
   estimation_time_ms REAL, risk_time_ms REAL, tracking_rmse REAL, min_clearance REAL,
   filter_faults INTEGER, measurements_rejected INTEGER, plan_times_ms BLOB,
   PRIMARY KEY (config, trial, method));
+CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, run INTEGER NOT NULL,
+  rmse REAL, pred1 REAL, pred5 REAL, pred10 REAL, nees REAL, nees_in_band REAL, step_us REAL,
+  diverged INTEGER, faults INTEGER, PRIMARY KEY (scenario, filter, run));
+CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL, windows INTEGER,
+  ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER,
+  PRIMARY KEY (scene, filter));
 )sql";
+
+RecordHeader header_of(const ExperimentSpec& spec) {
+  RecordHeader h;
+  h.name = spec.name;
+  h.file = spec.file;
+  h.digest = spec.digest;
+  h.seed = spec.seed;
+  h.trials = spec.trials;
+  h.source = spec.source;
+  for (const auto& c : spec.configs) h.configs.push_back({c.index, c.label, c.overrides, c.resolved});
+  h.methods = spec.methods;
+  return h;
+}
 
 std::string now_iso() {
   std::time_t t = std::time(nullptr);
@@ -58,7 +77,10 @@ void Recorder::exec(const char* sql) {
   }
 }
 
-Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command) {
+Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command)
+    : Recorder(path, header_of(spec), command) {}
+
+Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) {
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
                       nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
@@ -109,10 +131,16 @@ Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const st
   sqlite3_prepare_v2(db_,
                      "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                      -1, &insert_, nullptr);
+  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
+                     &insert_tracking_, nullptr);
+  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
+                     &insert_pedestrians_, nullptr);
 }
 
 Recorder::~Recorder() {
   sqlite3_finalize(insert_);
+  sqlite3_finalize(insert_tracking_);
+  sqlite3_finalize(insert_pedestrians_);
   if (db_) sqlite3_close(db_);
 }
 
@@ -145,10 +173,46 @@ void Recorder::add(const TrialResult& r) {
   sqlite3_bind_int64(st, k++, r.measurements_rejected);
   sqlite3_bind_blob(st, k++, r.plan_times_ms.data(),
                     static_cast<int>(r.plan_times_ms.size() * sizeof(float)), SQLITE_TRANSIENT);
+  finish(st);
+}
+
+void Recorder::add(const PedestrianScore& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  sqlite3_stmt* st = insert_pedestrians_;
+  int k = 1;
+  sqlite3_bind_int(st, k++, r.scene);
+  sqlite3_bind_int(st, k++, r.filter);
+  sqlite3_bind_int64(st, k++, r.windows);
+  for (double v : {r.ade, r.fde, r.ade_half, r.fde_half}) {
+    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
+    else sqlite3_bind_null(st, k++);
+  }
+  sqlite3_bind_int64(st, k++, r.faults);
+  finish(st);
+}
+
+void Recorder::finish(sqlite3_stmt* st) {
   const int rc = sqlite3_step(st);
   sqlite3_reset(st);
   sqlite3_clear_bindings(st);
   if (rc != SQLITE_DONE) throw std::runtime_error(std::string("sqlite insert: ") + sqlite3_errmsg(db_));
+}
+
+void Recorder::add(const TrackingRun& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  sqlite3_stmt* st = insert_tracking_;
+  int k = 1;
+  auto real = [&](double v) {
+    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
+    else sqlite3_bind_null(st, k++);
+  };
+  sqlite3_bind_int(st, k++, r.scenario);
+  sqlite3_bind_int(st, k++, r.filter);
+  sqlite3_bind_int(st, k++, r.run);
+  for (double v : {r.rmse, r.pred1, r.pred5, r.pred10, r.nees, r.nees_in_band, r.step_us}) real(v);
+  sqlite3_bind_int(st, k++, r.diverged ? 1 : 0);
+  sqlite3_bind_int64(st, k++, r.faults);
+  finish(st);
 }
 
 std::vector<TrialResult> read_trials(const std::string& path) {

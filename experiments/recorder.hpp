@@ -8,7 +8,12 @@
 //          planning_time_ms_total, planning_time_ms_median, expansions_total,
 //          estimation_time_ms, risk_time_ms, tracking_rmse, min_clearance,
 //          filter_faults, measurements_rejected, plan_times_ms BLOB (float32 array))
-// Each trial row is committed on its own as it finishes.
+//   tracking_runs(scenario, filter, run, rmse, pred1, pred5, pred10, nees,
+//          nees_in_band, step_us, diverged, faults)   (tracking studies; configs are
+//          the scenarios and methods the filters)
+//   pedestrian_scores(scene, filter, windows, ade, fde, ade_ci95_half, fde_ci95_half,
+//          faults)   (pedestrian studies; filter -1 is the constant-velocity baseline)
+// Each row is committed on its own as it finishes.
 #pragma once
 
 #include <mutex>
@@ -16,6 +21,7 @@
 #include <vector>
 
 #include "experiments/spec.hpp"
+#include "experiments/study_rows.hpp"
 #include "experiments/trial.hpp"
 
 struct sqlite3;
@@ -23,21 +29,42 @@ struct sqlite3_stmt;
 
 namespace foresight::experiments {
 
+/// What the experiment table and the configs and methods tables hold.
+struct RecordHeader {
+  std::string name, file, digest;
+  std::uint64_t seed = 1;
+  int trials = 1;
+  json source;
+  struct Config {
+    int index = 0;
+    std::string label;
+    json overrides, resolved;
+  };
+  std::vector<Config> configs;
+  std::vector<std::string> methods;
+};
+
 class Recorder {
  public:
   /// Creates `path` (which must not exist) and writes the experiment's description.
   Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command);
+  Recorder(const std::string& path, const RecordHeader& header, const std::string& command);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
   /// Inserts and commits one row; thread-safe.
   void add(const TrialResult& r);
+  void add(const TrackingRun& r);
+  void add(const PedestrianScore& r);
 
  private:
   void exec(const char* sql);
+  void finish(sqlite3_stmt* st);  // steps, resets, throws on failure
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_ = nullptr;
+  sqlite3_stmt* insert_tracking_ = nullptr;
+  sqlite3_stmt* insert_pedestrians_ = nullptr;
   std::mutex mutex_;
 };
 

@@ -10,11 +10,8 @@
 
 namespace foresight::experiments {
 
-std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
-                                        int jobs, Recorder* recorder, const ProgressFn& progress) {
-  const long long per_config = static_cast<long long>(spec.trials) * static_cast<long long>(spec.methods.size());
-  const long long total = per_config * static_cast<long long>(spec.configs.size());
-  std::vector<TrialResult> results(static_cast<size_t>(total));
+void parallel_for(long long total, int jobs, const std::function<void(long long)>& task,
+                  const ProgressFn& progress) {
   std::atomic<long long> next{0}, done{0};
   std::mutex progress_mutex;
   std::exception_ptr error;
@@ -27,13 +24,8 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
         std::lock_guard<std::mutex> lock(error_mutex);
         if (error) return;
       }
-      const int config = static_cast<int>(i / per_config);
-      const long long rest = i % per_config;
-      const int trial = static_cast<int>(rest / static_cast<long long>(spec.methods.size()));
-      const int method = static_cast<int>(rest % static_cast<long long>(spec.methods.size()));
       try {
-        results[static_cast<size_t>(i)] = run_trial(plugins, spec, config, trial, method);
-        if (recorder) recorder->add(results[static_cast<size_t>(i)]);
+        task(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -55,6 +47,25 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
     for (auto& t : pool) t.join();
   }
   if (error) std::rethrow_exception(error);
+}
+
+std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
+                                        int jobs, Recorder* recorder, const ProgressFn& progress) {
+  const long long methods = static_cast<long long>(spec.methods.size());
+  const long long per_config = static_cast<long long>(spec.trials) * methods;
+  const long long total = per_config * static_cast<long long>(spec.configs.size());
+  std::vector<TrialResult> results(static_cast<size_t>(total));
+  parallel_for(
+      total, jobs,
+      [&](long long i) {
+        const int config = static_cast<int>(i / per_config);
+        const long long rest = i % per_config;
+        const int trial = static_cast<int>(rest / methods);
+        const int method = static_cast<int>(rest % methods);
+        results[static_cast<size_t>(i)] = run_trial(plugins, spec, config, trial, method);
+        if (recorder) recorder->add(results[static_cast<size_t>(i)]);
+      },
+      progress);
   return results;
 }
 

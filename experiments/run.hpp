@@ -17,6 +17,11 @@ namespace foresight::experiments {
 /// Called after each finished trial with (done, total).
 using ProgressFn = std::function<void(long long done, long long total)>;
 
+/// Calls task(i) for i = 0..total-1 on `jobs` threads, then progress(done, total)
+/// after each; the first exception stops the pool and is rethrown.
+void parallel_for(long long total, int jobs, const std::function<void(long long)>& task,
+                  const ProgressFn& progress);
+
 /// Runs every (configuration, trial, method) of `spec` on `jobs` threads.
 /// Results come back ordered by (configuration, trial, method).
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,

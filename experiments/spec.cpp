@@ -125,24 +125,6 @@ void set_pointer(json& doc, const std::string& ptr, const json& value) {
   doc[p] = value;
 }
 
-void apply_set(json& doc, const std::string& set) {
-  const auto eq = set.find('=');
-  if (set.empty() || set[0] != '/' || eq == std::string::npos)
-    throw InputError("--set " + set, "expected /json/pointer=value");
-  const std::string ptr = set.substr(0, eq), text = set.substr(eq + 1);
-  json value;
-  try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
-    value = text;  // a bare word is a string
-  }
-  try {
-    set_pointer(doc, ptr, value);
-  } catch (const json::exception& e) {
-    throw InputError("--set " + set, std::string("cannot set ") + ptr + ": " + e.what());
-  }
-}
-
 std::string last_token(const std::string& ptr) {
   auto p = ptr.rfind('/');
   return p == std::string::npos ? ptr : ptr.substr(p + 1);
@@ -210,6 +192,24 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
 }
 
 }  // namespace
+
+void apply_set(json& doc, const std::string& set) {
+  const auto eq = set.find('=');
+  if (set.empty() || set[0] != '/' || eq == std::string::npos)
+    throw InputError("--set " + set, "expected /json/pointer=value");
+  const std::string ptr = set.substr(0, eq), text = set.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;  // a bare word is a string
+  }
+  try {
+    set_pointer(doc, ptr, value);
+  } catch (const json::exception& e) {
+    throw InputError("--set " + set, std::string("cannot set ") + ptr + ": " + e.what());
+  }
+}
 
 ExperimentSpec load_experiment(const std::string& file, const Overrides& ov,
                                const Plugins& plugins) {

@@ -69,6 +69,9 @@ struct Overrides {
 /// Reads a JSON file; malformed JSON is an InputError at FILE:LINE:COL.
 json read_json_file(const std::string& file);
 
+/// Applies one --set "/json/pointer=value" to `doc` (a bare word is a string). Throws InputError.
+void apply_set(json& doc, const std::string& set);
+
 /// Parses, overrides, expands and resolves an experiment. Throws InputError.
 ExperimentSpec load_experiment(const std::string& file, const Overrides& overrides,
                                const Plugins& plugins);

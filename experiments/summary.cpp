@@ -9,36 +9,14 @@
 
 namespace foresight::experiments {
 
-namespace {
-constexpr double kZ = 1.959963984540054;
-
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-struct Moments {
-  double sum = 0, sq = 0;
-  long long n = 0;
-  void add(double v) {
-    if (!std::isfinite(v)) return;
-    sum += v;
-    sq += v * v;
-    ++n;
-  }
-  double mean() const { return n ? sum / static_cast<double>(n) : std::nan(""); }
-  double std() const {
-    if (n < 2) return n == 1 ? 0.0 : std::nan("");
-    const double m = mean();
-    return std::sqrt(std::max(0.0, (sq - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
-  }
-  double half95() const { return n >= 2 ? kZ * std() / std::sqrt(static_cast<double>(n)) : std::nan(""); }
-};
-
-std::string fmt(double v, int digits) {
+std::string fixed(double v, int digits) {
   if (!std::isfinite(v)) return "–";
   char b[64];
   std::snprintf(b, sizeof b, "%.*f", digits, v);
   return b;
 }
-}  // namespace
 
 double median(std::vector<float>& v) {
   if (v.empty()) return std::nan("");
@@ -52,10 +30,10 @@ double median(std::vector<float>& v) {
 std::pair<double, double> wilson95(long long k, long long n) {
   if (n <= 0) return {0.0, 1.0};
   const double p = static_cast<double>(k) / static_cast<double>(n), nn = static_cast<double>(n);
-  const double z2 = kZ * kZ;
+  const double z2 = kZ95 * kZ95;
   const double denom = 1.0 + z2 / nn;
   const double centre = (p + z2 / (2 * nn)) / denom;
-  const double half = kZ * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / denom;
+  const double half = kZ95 * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / denom;
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
@@ -139,20 +117,20 @@ double num(const json& g, const char* key) {
 std::string metric_cell(const json& g, const std::string& metric) {
   if (metric == "failure_rate") {
     const auto& ci = g["failure_rate_ci95"];
-    return fmt(100 * num(g, "failure_rate"), 0) + " % [" + fmt(100 * ci[0].get<double>(), 0) + ", " +
-           fmt(100 * ci[1].get<double>(), 0) + "]";
+    return fixed(100 * num(g, "failure_rate"), 0) + " % [" + fixed(100 * ci[0].get<double>(), 0) + ", " +
+           fixed(100 * ci[1].get<double>(), 0) + "]";
   }
   if (metric == "path_length_mean") {
-    return fmt(num(g, "path_length_mean"), 1) + " ± " + fmt(num(g, "path_length_ci95_half"), 1);
+    return fixed(num(g, "path_length_mean"), 1) + " ± " + fixed(num(g, "path_length_ci95_half"), 1);
   }
   const bool time = metric.find("time") != std::string::npos;
-  return fmt(num(g, metric.c_str()), time ? 3 : 1);
+  return fixed(num(g, metric.c_str()), time ? 3 : 1);
 }
 
 std::string paper_cell(const json& v, const std::string& metric) {
   if (!v.is_number()) return "–";
-  if (metric == "failure_rate") return fmt(100 * v.get<double>(), 0) + " %";
-  return fmt(v.get<double>(), metric.find("time") != std::string::npos ? 2 : 1);
+  if (metric == "failure_rate") return fixed(100 * v.get<double>(), 0) + " %";
+  return fixed(v.get<double>(), metric.find("time") != std::string::npos ? 2 : 1);
 }
 }  // namespace
 
@@ -200,9 +178,9 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
         fails += (fails.empty() ? "" : ", ") + it.key() + " " + std::to_string(it.value().get<long long>());
       md += "| " + m + " | " + std::to_string((*g)["trials"].get<long long>()) + " | " +
             metric_cell(*g, "failure_rate") + " | " + (fails.empty() ? "–" : fails) + " | " +
-            metric_cell(*g, "path_length_mean") + " | " + fmt(num(*g, "planning_time_ms_mean"), 3) +
-            " | " + fmt(num(*g, "planning_time_ms_median"), 3) + " | " + fmt(num(*g, "plans_mean"), 1) +
-            " | " + fmt(num(*g, "expansions_mean"), 1) + " | " + fmt(num(*g, "tracking_rmse_mean"), 3) +
+            metric_cell(*g, "path_length_mean") + " | " + fixed(num(*g, "planning_time_ms_mean"), 3) +
+            " | " + fixed(num(*g, "planning_time_ms_median"), 3) + " | " + fixed(num(*g, "plans_mean"), 1) +
+            " | " + fixed(num(*g, "expansions_mean"), 1) + " | " + fixed(num(*g, "tracking_rmse_mean"), 3) +
             " |\n";
     }
     md += "\n";

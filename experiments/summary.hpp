@@ -10,6 +10,8 @@
 // length over successful trials. Keys follow DESIGN.md §4.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,35 @@
 #include "experiments/trial.hpp"
 
 namespace foresight::experiments {
+
+/// The normal quantile of a two-sided 95 % interval.
+constexpr double kZ95 = 1.959963984540054;
+
+/// Running mean and standard deviation; non-finite values are skipped.
+struct Moments {
+  double sum = 0, sq = 0;
+  long long n = 0;
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    sum += v;
+    sq += v * v;
+    ++n;
+  }
+  double mean() const { return n ? sum / static_cast<double>(n) : std::nan(""); }
+  double std() const {
+    if (n < 2) return n == 1 ? 0.0 : std::nan("");
+    const double m = mean();
+    return std::sqrt(std::max(0.0, (sq - static_cast<double>(n) * m * m) / static_cast<double>(n - 1)));
+  }
+  /// Half-width of the normal-approximation 95 % interval of the mean.
+  double half95() const { return n >= 2 ? kZ95 * std() / std::sqrt(static_cast<double>(n)) : std::nan(""); }
+};
+
+/// `v` with `digits` decimals, or an en dash when it is not finite.
+std::string fixed(double v, int digits);
+
+/// A finite number, or JSON null.
+json number_or_null(double v);
 
 /// Median of `v` (reorders it); NaN when empty.
 double median(std::vector<float>& v);
