@@ -54,6 +54,7 @@ struct PlanResult {
 /// What a planner can do; the runner refuses combinations that cannot work.
 struct PlannerCapabilities {
   bool timed = false;        // reads layers by arrival tick (time-dependent blocking)
+  bool needs_timed = false;  // searches in time: refuses an untimed (one-layer) risk model
   bool waits = false;        // may plan wait actions
   bool incremental = false;  // repairs its previous search
   bool anytime = false;

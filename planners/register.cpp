@@ -1,6 +1,9 @@
 #include "planners/astar.hpp"
+#include "planners/dstar_lite.hpp"
 #include "planners/replan.hpp"
 #include "planners/risk_models.hpp"
+#include "planners/sipp.hpp"
+#include "planners/spacetime_astar.hpp"
 
 namespace foresight::planners {
 
@@ -19,6 +22,14 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                       Registry<ReplanPolicy>& policies) {
   planners.add("astar", "A* with Manhattan/octile heuristic, ties to larger g (paper 2.1)", {},
                [](const Params&) { return std::make_unique<AStar>(); });
+  planners.add("spacetime_astar",
+               "A* over (cell, tick) with waits; vertex and swap conflicts from timed layers",
+               {}, [](const Params&) { return std::make_unique<SpaceTimeAStar>(); });
+  planners.add("sipp", "safe interval path planning over timed layers (Phillips & Likhachev 2011)",
+               {}, [](const Params&) { return std::make_unique<Sipp>(); });
+  planners.add("dstar_lite",
+               "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
+               [](const Params&) { return std::make_unique<DStarLite>(); });
 
   risks.add("snapshot", "current estimated cells are blocked (the classic A* baseline)", {},
             [](const Params&) { return std::make_unique<SnapshotRisk>(); });
@@ -32,6 +43,13 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
   risks.add("arrival_time",
             "a cell reached after g moves is judged against the forecast at t0+g (paper's UKF-A*)",
             arrival, [](const Params& p) { return std::make_unique<ArrivalTimeRisk>(p); });
+
+  ParamSpecs timed = gate_params(10);
+  timed.push_back(param::choice("beyond", "last", {"last", "snapshot"},
+                                "beyond the horizon: the last forecast layer, or the current estimates"));
+  risks.add("timed",
+            "layer k = the gates of tick t0+k, for planners that wait (space-time A*, SIPP)", timed,
+            [](const Params& p) { return std::make_unique<TimedRisk>(p); });
 
   policies.add("every_tick", "plan at every tick", {},
                [](const Params&) { return std::make_unique<EveryTick>(); });

@@ -39,6 +39,11 @@ class RiskMap {
     return data_[static_cast<size_t>(l) * static_cast<size_t>(size_) + static_cast<size_t>(index)] != 0;
   }
   bool blocked_static(int index) const { return grid_->blocked(index); }
+  /// Layer k (clamped) as a flat byte array of grid().size() cells, 1 = blocked.
+  const std::uint8_t* layer(int k) const {
+    const int l = k < last_ ? k : last_;
+    return data_.data() + static_cast<size_t>(l) * static_cast<size_t>(size_);
+  }
   void block(int index, int layer) {
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
   }

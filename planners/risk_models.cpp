@@ -42,4 +42,21 @@ void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   }
 }
 
+TimedRisk::TimedRisk(const Params& p)
+    : horizon_(int(p.integer("horizon"))), gamma_(chi2_2dof(p.number("gate_probability"))),
+      max_radius_(int(p.integer("max_radius"))), beyond_snapshot_(p.string("beyond") == "snapshot") {}
+
+void TimedRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
+  const int h = std::min(horizon_, f.horizon());
+  out.reset(grid, beyond_snapshot_ ? h + 2 : h + 1, &f);
+  for (int i = 0; i < f.count(); ++i) {
+    if (!f.valid(i)) continue;
+    for (int k = 0; k <= h; ++k) out.block_gate(f.mean(k, i), f.cov(k, i), gamma_, max_radius_, k);
+    if (beyond_snapshot_) {
+      const Cell c = cell_of(f.mean(0, i));
+      if (grid.in_bounds(c)) out.block(grid.index(c), h + 1);
+    }
+  }
+}
+
 }  // namespace foresight::planners

@@ -121,6 +121,65 @@ TEST_P(PlannerContract, ClearKeepsWorking) {
   EXPECT_EQ(a.cost, b.cost);
 }
 
-INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(planner_names()));
+TEST_P(PlannerContract, SolvingTwiceGivesTheSameAnswer) {
+  auto planner = make();
+  Rng rng(5);
+  boost::random::bernoulli_distribution<double> b(0.25);
+  for (auto conn : {Connectivity::four, Connectivity::eight}) {
+    Grid g(20, 20, conn);
+    for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), b(rng));
+    g.set_blocked({0, 0}, false);
+    g.set_blocked({19, 19}, false);
+    RiskMap risk;
+    risk.reset(g, 1);
+    PlanResult a, c;
+    planner->solve({{0, 0}, {19, 19}, 3}, risk, {}, a);
+    planner->solve({{0, 0}, {19, 19}, 3}, risk, {}, c);
+    ASSERT_EQ(a.status, c.status);
+    EXPECT_EQ(a.cost, c.cost);
+    ASSERT_EQ(a.path.size(), c.path.size());
+    for (size_t i = 0; i < a.path.size(); ++i) {
+      EXPECT_EQ(a.path[i].cell, c.path[i].cell);
+      EXPECT_EQ(a.path[i].tick, c.path[i].tick);
+    }
+  }
+}
+
+TEST_P(PlannerContract, StartEqualsGoal) {
+  auto planner = make();
+  Grid g(6, 6);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{2, 3}, {2, 3}, 4}, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  ASSERT_EQ(r.path.size(), 1u);
+  EXPECT_EQ(r.path[0].cell, (Cell{2, 3}));
+  EXPECT_EQ(r.path[0].tick, 4);
+  EXPECT_EQ(r.cost, 0.0);
+}
+
+TEST_P(PlannerContract, StartOrGoalOutsideTheGrid) {
+  auto planner = make();
+  Grid g(5, 5);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{-1, 0}, {4, 4}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_start);
+  EXPECT_TRUE(r.path.empty());
+  planner->solve({{0, 0}, {4, 5}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::invalid_goal);
+  EXPECT_TRUE(r.path.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(planner_names()),
+                         [](const auto& info) { return info.param; });
+
+TEST(PlannerContractSuite, RunsAgainstEveryPlanner) {
+  const auto names = planner_names();
+  for (const char* n : {"astar", "spacetime_astar", "sipp", "dstar_lite"})
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+}
 
 }  // namespace

@@ -1,0 +1,345 @@
+#include "planners/dstar_lite.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "planners/grid_moves.hpp"
+
+namespace foresight::planners {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}
+
+void DStarLite::clear() {
+  active_ = false;
+  grid_ = nullptr;
+  g_.clear();
+  rhs_.clear();
+  heap_.clear();
+  pos_.clear();
+  static_.clear();
+  map_.clear();
+  seen_.clear();
+  seen_gen_ = 0;
+}
+
+bool DStarLite::geometric(int x, int y, int m) const {
+  const int nx = x + moves::kDx[m], ny = y + moves::kDy[m];
+  if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) return false;
+  if (m < 4) return true;
+  return !static_[static_cast<size_t>(y * width_ + nx)] && !static_[static_cast<size_t>(ny * width_ + x)];
+}
+
+double DStarLite::cost(int v, int m) const {
+  return map_[static_cast<size_t>(v)] ? kInf : moves::length(m);
+}
+
+double DStarLite::heuristic(int a, int b) const {
+  return moves::distance({a % width_, a / width_}, {b % width_, b / width_}, conn_);
+}
+
+namespace {
+// Keys snapped to multiples of 2^-24: sums of 1 and sqrt 2 taken in different
+// orders (octile h, km) differ in their last bits, and such noise would
+// order keys that tie exactly (the k2 tie-break then fails and stale cells
+// are left in the queue). Snapping makes them tie again; 8-connected only,
+// 4-connected costs are small integers and exact.
+inline double snap(double v) { return std::nearbyint(v * 16777216.0) * (1.0 / 16777216.0); }
+}  // namespace
+
+DStarLite::Key DStarLite::key_of(int s) const {
+  const double m = std::min(g_[static_cast<size_t>(s)], rhs_[static_cast<size_t>(s)]);
+  if (dirs_ == 4) return {m + heuristic(start_, s) + km_, m};
+  return {snap(m + heuristic(start_, s) + km_), snap(m)};
+}
+
+double DStarLite::best_successor(int s, int* arg) const {
+  const int x = s % width_, y = s / width_;
+  double best = kInf;
+  int at = -1;
+  for (int m = 0; m < dirs_; ++m) {
+    if (!geometric(x, y, m)) continue;
+    const int v = s + offset_[m];
+    const double c = cost(v, m) + g_[static_cast<size_t>(v)];
+    if (c < best) {
+      best = c;
+      at = v;
+    }
+  }
+  if (arg) *arg = at;
+  return best;
+}
+
+// ---- priority queue with positions --------------------------------------
+
+void DStarLite::sift_up(size_t i) {
+  const Entry e = heap_[i];
+  while (i > 0) {
+    const size_t p = (i - 1) / 2;
+    if (!before(e, heap_[p])) break;
+    heap_[i] = heap_[p];
+    pos_[static_cast<size_t>(heap_[i].cell)] = static_cast<int>(i);
+    i = p;
+  }
+  heap_[i] = e;
+  pos_[static_cast<size_t>(e.cell)] = static_cast<int>(i);
+}
+
+void DStarLite::sift_down(size_t i) {
+  const Entry e = heap_[i];
+  const size_t n = heap_.size();
+  for (;;) {
+    size_t c = 2 * i + 1;
+    if (c >= n) break;
+    if (c + 1 < n && before(heap_[c + 1], heap_[c])) ++c;
+    if (!before(heap_[c], e)) break;
+    heap_[i] = heap_[c];
+    pos_[static_cast<size_t>(heap_[i].cell)] = static_cast<int>(i);
+    i = c;
+  }
+  heap_[i] = e;
+  pos_[static_cast<size_t>(e.cell)] = static_cast<int>(i);
+}
+
+void DStarLite::heap_insert(int cell, Key k) {
+  heap_.push_back({k, cell});
+  sift_up(heap_.size() - 1);
+}
+
+void DStarLite::heap_update(int cell, Key k) {
+  const auto i = static_cast<size_t>(pos_[static_cast<size_t>(cell)]);
+  const bool up = less(k, heap_[i].key);
+  heap_[i].key = k;
+  if (up) sift_up(i);
+  else sift_down(i);
+}
+
+void DStarLite::heap_remove(int cell) {
+  const auto i = static_cast<size_t>(pos_[static_cast<size_t>(cell)]);
+  pos_[static_cast<size_t>(cell)] = -1;
+  const Entry last = heap_.back();
+  heap_.pop_back();
+  if (i == heap_.size()) return;
+  heap_[i] = last;
+  pos_[static_cast<size_t>(last.cell)] = static_cast<int>(i);
+  if (i > 0 && before(last, heap_[(i - 1) / 2])) sift_up(i);
+  else sift_down(i);
+}
+
+// ---- D* Lite, Fig. 4 ---------------------------------------------------------
+
+void DStarLite::update_vertex(int u) {
+  const auto i = static_cast<size_t>(u);
+  const bool queued = pos_[i] >= 0;
+  if (g_[i] != rhs_[i]) {
+    if (queued) heap_update(u, key_of(u));
+    else heap_insert(u, key_of(u));
+  } else if (queued) {
+    heap_remove(u);
+  }
+}
+
+void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal) {
+  grid_ = &grid;
+  width_ = grid.width();
+  height_ = grid.height();
+  cells_ = grid.size();
+  conn_ = grid.connectivity();
+  dirs_ = moves::count(grid);
+  for (int m = 0; m < 8; ++m) offset_[m] = moves::kDy[m] * width_ + moves::kDx[m];
+  const auto n = static_cast<size_t>(cells_);
+  static_.assign(grid.data().begin(), grid.data().end());
+  map_.assign(layer0, layer0 + n);
+  g_.assign(n, kInf);
+  rhs_.assign(n, kInf);
+  pos_.assign(n, -1);
+  heap_.clear();
+  if (seen_.size() != n) {
+    seen_.assign(n, 0);
+    seen_gen_ = 0;
+  }
+  start_ = last_ = grid.index(start);
+  goal_ = grid.index(goal);
+  km_ = 0.0;
+  rhs_[static_cast<size_t>(goal_)] = 0.0;
+  heap_insert(goal_, key_of(goal_));
+  active_ = true;
+  ++restarts_;
+}
+
+void DStarLite::apply_changes(const std::uint8_t* layer0) {
+  const auto n = static_cast<size_t>(cells_);
+  std::uint8_t* const seen = map_.data();
+  for (size_t w = 0; w < n; w += 8) {
+    const size_t len = std::min<size_t>(8, n - w);
+    std::uint64_t a = 0, b = 0;
+    std::memcpy(&a, seen + w, len);
+    std::memcpy(&b, layer0 + w, len);
+    if (a == b) continue;
+    for (size_t i = w; i < w + len; ++i) {
+      if (seen[i] == layer0[i]) continue;
+      seen[i] = layer0[i];
+      // Edges u -> v into v changed (Fig. 4, lines 29-36); the ones out of v did not.
+      const int v = static_cast<int>(i), vx = v % width_, vy = v / width_;
+      const bool now_blocked = layer0[i] != 0;
+      for (int m = 0; m < dirs_; ++m) {
+        // u = v - offset[m] moves in direction m into v.
+        const int ux = vx - moves::kDx[m], uy = vy - moves::kDy[m];
+        if (ux < 0 || uy < 0 || ux >= width_ || uy >= height_ || !geometric(ux, uy, m)) continue;
+        const int u = v - offset_[m];
+        if (u == goal_) continue;
+        auto& r = rhs_[static_cast<size_t>(u)];
+        const double len = moves::length(m);
+        if (!now_blocked) {  // c_old = inf > c_new
+          r = std::min(r, len + g_[i]);
+        } else if (r == len + g_[i]) {  // rhs(u) came through v
+          r = best_successor(u, nullptr);
+        }
+        update_vertex(u);
+      }
+    }
+  }
+}
+
+bool DStarLite::compute(const Termination& limit, long long& expansions, long long& generated,
+                        const Stopwatch& clock) {
+  const auto st = static_cast<size_t>(start_);
+  while (!heap_.empty() && (less(heap_[0].key, key_of(start_)) || rhs_[st] > g_[st])) {
+    if (limit.max_expansions > 0 && expansions >= limit.max_expansions) return false;
+    if (limit.max_time_ms > 0.0 && (expansions & 255) == 0 && clock.elapsed_ms() > limit.max_time_ms)
+      return false;
+    const int u = heap_[0].cell;
+    const auto ui = static_cast<size_t>(u);
+    const Key k_old = heap_[0].key, k_new = key_of(u);
+    if (less(k_old, k_new)) {
+      heap_update(u, k_new);
+      continue;
+    }
+    ++expansions;
+    const int ux = u % width_, uy = u / width_;
+    if (g_[ui] > rhs_[ui]) {  // overconsistent: settle it
+      g_[ui] = rhs_[ui];
+      heap_remove(u);
+      if (map_[ui]) continue;  // edges into a blocked cell cost infinity
+      for (int m = 0; m < dirs_; ++m) {
+        const int sx = ux - moves::kDx[m], sy = uy - moves::kDy[m];
+        if (sx < 0 || sy < 0 || sx >= width_ || sy >= height_ || !geometric(sx, sy, m)) continue;
+        const int s = u - offset_[m];
+        if (s == goal_) continue;
+        auto& r = rhs_[static_cast<size_t>(s)];
+        const double c = moves::length(m) + g_[ui];
+        if (c < r) r = c;
+        const bool queued = pos_[static_cast<size_t>(s)] >= 0;
+        update_vertex(s);
+        generated += !queued && pos_[static_cast<size_t>(s)] >= 0;
+      }
+    } else {  // underconsistent: raise it and repair the cells that relied on it
+      const double g_old = g_[ui];
+      g_[ui] = kInf;
+      if (!map_[ui]) {
+        for (int m = 0; m < dirs_; ++m) {
+          const int sx = ux - moves::kDx[m], sy = uy - moves::kDy[m];
+          if (sx < 0 || sy < 0 || sx >= width_ || sy >= height_ || !geometric(sx, sy, m)) continue;
+          const int s = u - offset_[m];
+          if (s == goal_) continue;
+          auto& r = rhs_[static_cast<size_t>(s)];
+          if (r == moves::length(m) + g_old) r = best_successor(s, nullptr);
+          update_vertex(s);
+        }
+      }
+      update_vertex(u);
+    }
+  }
+  return true;
+}
+
+bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
+  out.path.clear();
+  out.cost = 0.0;
+  if (++seen_gen_ == 0) {
+    std::fill(seen_.begin(), seen_.end(), 0u);
+    seen_gen_ = 1;
+  }
+  int s = start_;
+  seen_[static_cast<size_t>(s)] = seen_gen_;
+  out.path.push_back({req.start, req.t0});
+  while (s != goal_) {
+    if (static_cast<int>(out.path.size()) > cells_) return false;
+    const int x = s % width_, y = s / width_;
+    double best = kInf, best_h = kInf;
+    int at = -1, dir = -1;
+    for (int m = 0; m < dirs_; ++m) {
+      if (!geometric(x, y, m)) continue;
+      const int v = s + offset_[m];
+      const double c = cost(v, m) + g_[static_cast<size_t>(v)];
+      if (!(c <= best)) continue;
+      const double h = heuristic(v, goal_);
+      if (c < best || h < best_h || (h == best_h && v < at)) {
+        best = c;
+        best_h = h;
+        at = v;
+        dir = m;
+      }
+    }
+    if (at < 0 || best == kInf || seen_[static_cast<size_t>(at)] == seen_gen_) return false;
+    seen_[static_cast<size_t>(at)] = seen_gen_;
+    out.cost += moves::length(dir);
+    out.path.push_back({{at % width_, at / width_}, req.t0 + static_cast<int>(out.path.size())});
+    s = at;
+  }
+  // The path must cost what the search says the start is worth.
+  const double want = rhs_[static_cast<size_t>(start_)];
+  return std::abs(out.cost - want) <= 1e-9 * (1.0 + want);
+}
+
+void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                      PlanResult& out) {
+  Stopwatch clock;
+  out.path.clear();
+  out.cost = 0.0;
+  out.stats = {};
+  const Grid& grid = risk.grid();
+  auto finish = [&](PlanStatus s) {
+    out.status = s;
+    if (s != PlanStatus::found) {
+      out.path.clear();
+      out.cost = 0.0;
+    }
+    out.stats.time_ms = clock.elapsed_ms();
+  };
+  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return finish(PlanStatus::invalid_start);
+  if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
+  const std::uint8_t* layer0 = risk.layer(0);
+  const bool same = active_ && grid_ == &grid && width_ == grid.width() &&
+                    height_ == grid.height() && conn_ == grid.connectivity() &&
+                    goal_ == grid.index(req.goal) &&
+                    std::memcmp(static_.data(), grid.data().data(), static_.size()) == 0;
+  if (!same) {
+    restart(grid, layer0, req.start, req.goal);
+  } else {
+    start_ = grid.index(req.start);
+    if (start_ != last_) {
+      km_ += heuristic(last_, start_);
+      last_ = start_;
+    }
+    apply_changes(layer0);
+  }
+  if (req.start == req.goal) {
+    out.path.push_back({req.start, req.t0});
+    return finish(PlanStatus::found);
+  }
+  long long& expansions = out.stats.expansions;
+  long long& generated = out.stats.generated;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (!compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
+    if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
+    if (extract(req, out)) return finish(PlanStatus::found);
+    restart(grid, layer0, req.start, req.goal);  // extraction failed: search afresh once
+  }
+  finish(PlanStatus::no_path);
+}
+
+}  // namespace foresight::planners

@@ -1,0 +1,62 @@
+// Moves on the grid shared by the time-aware and incremental planners
+// (space-time A*, SIPP, D* Lite): the neighbour table, the corner rule and
+// the heuristics (DESIGN.md §3, Moves).
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdlib>
+
+#include "core/grid.hpp"
+
+namespace foresight::planners::moves {
+
+// Direction codes: 0 right, 1 down, 2 left, 3 up, then the diagonals.
+inline constexpr int kDx[8] = {1, 0, -1, 0, 1, -1, -1, 1};
+inline constexpr int kDy[8] = {0, 1, 0, -1, 1, 1, -1, -1};
+
+/// Number of move directions: 4 or 8.
+inline int count(const Grid& g) { return g.connectivity() == Connectivity::eight ? 8 : 4; }
+
+/// Whether move m from (x, y) stays on the grid and, for a diagonal, cuts no
+/// corner: both orthogonal neighbours free of static cells (as A* does).
+/// The target cell's own occupancy is not checked here.
+inline bool geometric(const Grid& g, int x, int y, int m) {
+  const int nx = x + kDx[m], ny = y + kDy[m];
+  if (!g.in_bounds(nx, ny)) return false;
+  if (m < 4) return true;
+  return !g.blocked(g.index(nx, y)) && !g.blocked(g.index(x, ny));
+}
+
+/// Length of move m: 1 straight, sqrt 2 diagonal.
+inline double length(int m) { return m < 4 ? 1.0 : kSqrt2; }
+
+/// Fewest moves (ticks) between two cells: Manhattan (4) or Chebyshev (8).
+inline int ticks(Cell a, Cell b, Connectivity c) {
+  const int dx = std::abs(a.x - b.x), dy = std::abs(a.y - b.y);
+  return c == Connectivity::eight ? std::max(dx, dy) : dx + dy;
+}
+
+/// Shortest length between two cells on an empty grid: Manhattan (4) or octile (8).
+inline double distance(Cell a, Cell b, Connectivity c) {
+  const int dx = std::abs(a.x - b.x), dy = std::abs(a.y - b.y);
+  if (c != Connectivity::eight) return dx + dy;
+  const int lo = std::min(dx, dy), hi = std::max(dx, dy);
+  return (hi - lo) + kSqrt2 * lo;
+}
+
+/// An open-list entry of the tick-cost searches: key = f << 32 | ~g (smaller
+/// f first, then larger g), then the node id.
+struct Entry {
+  std::uint64_t key;
+  std::uint32_t node;
+};
+inline std::uint64_t key(std::uint32_t f, std::uint32_t g) {
+  return (static_cast<std::uint64_t>(f) << 32) | (~g);
+}
+/// Heap order for std::push_heap / pop_heap (a min-heap on (key, node)).
+inline bool later(const Entry& a, const Entry& b) {
+  return a.key > b.key || (a.key == b.key && a.node > b.node);
+}
+
+}  // namespace foresight::planners::moves

@@ -1,0 +1,61 @@
+// Space-time A*: A* (Hart, Nilsson & Raphael 1968) over states (cell, tick)
+// with a wait action, as in cooperative pathfinding (Silver, "Cooperative
+// Pathfinding", AIIDE 2005).
+//
+// Reads a timed RiskMap (layer k = tick t0 + k; planners/risk_models.hpp).
+// From (a, k) the robot moves to a neighbour b or waits (b = a) and arrives
+// at (b, k + 1); the move is allowed when it is free of vertex and swap
+// conflicts (move_allowed: b not blocked in layer k + 1, and not "a blocked
+// in layer k + 1 and b in layer k"); a diagonal cuts no static corner.
+//
+// Cost: 1 per tick, for a move and for a wait alike; the objective is the
+// arrival tick (for 4-connected moves, path length + ticks waited). The
+// reported cost is the path's length (1 straight, sqrt 2 diagonal). Ties in
+// f go to the larger g, then the smaller state id. Heuristic: the fewest
+// moves to the goal (Manhattan, or Chebyshev when 8-connected), raised to
+// the first tick from which the goal stays free (consistent).
+//
+// Goal: the goal cell counts as reached only at a tick from which it stays
+// free in every later layer (the robot can stay there); start = goal is
+// found at once with a one-step path.
+//
+// Termination: beyond the last layer L every lookup reads layer L, so the
+// problem is static there: states (cell, k) with k >= L are merged into
+// (cell, L) (keeping their true tick as g), and waits there are dropped.
+// The state space is finite (cells x (L + 1)), each state is closed once.
+//
+// Memory: one node per state, stamped with a generation (no clearing
+// between calls); the open list is a binary heap whose capacity is reused.
+// Capabilities: timed, waits, needs_timed.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "planners/grid_moves.hpp"
+#include "planners/planner.hpp"
+
+namespace foresight::planners {
+
+class SpaceTimeAStar final : public Planner {
+ public:
+  PlannerCapabilities capabilities() const override {
+    return {.timed = true, .needs_timed = true, .waits = true};
+  }
+  void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
+             PlanResult& out) override;
+  void clear() override;
+
+ private:
+  struct Node {
+    std::uint32_t stamp;  // generation << 1 | closed
+    std::uint32_t g;      // arrival tick - t0
+    std::uint32_t parent; // state id of the predecessor
+  };
+  std::uint32_t generation_ = 0;
+  int cells_ = 0;
+  std::vector<Node> nodes_;  // state id = layer * cells + cell
+  std::vector<moves::Entry> open_;
+};
+
+}  // namespace foresight::planners

@@ -1,0 +1,161 @@
+// D* Lite equals A* from scratch after every change: 1000 seeded random
+// changes per connectivity (cells blocked and unblocked, half of them on or
+// next to the current path, and robot moves along the path).
+#include <gtest/gtest.h>
+
+#include <boost/random/bernoulli_distribution.hpp>
+#include <boost/random/uniform_int_distribution.hpp>
+
+#include "core/random.hpp"
+#include "planners/astar.hpp"
+#include "planners/dstar_lite.hpp"
+
+using namespace foresight;
+using namespace foresight::planners;
+
+namespace {
+
+// Layer 0 = the static grid plus the cells of `dynamic`.
+void build(const Grid& g, const std::vector<std::uint8_t>& dynamic, RiskMap& r) {
+  r.reset(g, 1);
+  for (int i = 0; i < g.size(); ++i)
+    if (dynamic[static_cast<size_t>(i)]) r.block(i, 0);
+}
+
+void check_path(const RiskMap& r, const PlanRequest& req, const PlanResult& res) {
+  const Grid& g = r.grid();
+  ASSERT_EQ(res.path.front().cell, req.start);
+  ASSERT_EQ(res.path.back().cell, req.goal);
+  double length = 0.0;
+  for (size_t k = 1; k < res.path.size(); ++k) {
+    const Cell a = res.path[k - 1].cell, b = res.path[k].cell;
+    ASSERT_LE(std::max(std::abs(a.x - b.x), std::abs(a.y - b.y)), 1);
+    ASSERT_FALSE(a == b);
+    ASSERT_FALSE(r.blocked(g.index(b), 0)) << "enters a blocked cell";
+    if (a.x != b.x && a.y != b.y) {
+      ASSERT_TRUE(g.free({a.x, b.y}) && g.free({b.x, a.y}));
+    }
+    EXPECT_EQ(res.path[k].tick, req.t0 + static_cast<int>(k));
+    length += move_cost(a, b);
+  }
+  EXPECT_NEAR(res.cost, length, 1e-9);
+}
+
+class DStarLiteAgainstAStar : public ::testing::TestWithParam<Connectivity> {};
+
+TEST_P(DStarLiteAgainstAStar, EqualsAStarAfterEachOf1000Changes) {
+  Rng rng(GetParam() == Connectivity::four ? 4 : 8);
+  boost::random::bernoulli_distribution<double> static_cell(0.2), coin(0.5), move(0.06);
+  boost::random::uniform_int_distribution<int> any(0, 40 * 30 - 1), near(-1, 1);
+  Grid g(40, 30, GetParam());
+  for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
+  const Cell goal{39, 29};
+  Cell start{0, 0};
+  g.set_blocked(start, false);
+  g.set_blocked(goal, false);
+  std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
+  std::vector<int> blocked;  // the dynamic cells
+  RiskMap r;
+  build(g, dynamic, r);
+  DStarLite dstar;
+  AStar astar;
+  PlanResult d, a;
+  int found = 0, moves = 0;
+  long long dstar_exp = 0, astar_exp = 0;
+  for (int change = 0; change <= 1000; ++change) {
+    const PlanRequest req{start, goal, change};
+    dstar.solve(req, r, {}, d);
+    astar.solve(req, r, {}, a);
+    ASSERT_EQ(d.status, a.status) << "after change " << change;
+    if (change > 0) {
+      dstar_exp += d.stats.expansions;
+      astar_exp += a.stats.expansions;
+    }
+    if (a.status == PlanStatus::found) {
+      ++found;
+      ASSERT_NEAR(d.cost, a.cost, 1e-9) << "after change " << change << " restarts " << dstar.restarts();
+      check_path(r, req, d);
+    }
+    // The next change: a robot move along the plan, or a cell toggled.
+    if (d.status == PlanStatus::found && d.path.size() > 2 && move(rng)) {
+      start = d.path[1].cell;
+      ++moves;
+      continue;
+    }
+    if (!blocked.empty() && coin(rng)) {  // unblock one of the dynamic cells
+      boost::random::uniform_int_distribution<size_t> pick(0, blocked.size() - 1);
+      const size_t j = pick(rng);
+      dynamic[static_cast<size_t>(blocked[j])] = 0;
+      blocked[j] = blocked.back();
+      blocked.pop_back();
+    } else {  // block a cell, half of the time on or next to the path
+      int cell = any(rng);
+      if (d.status == PlanStatus::found && coin(rng)) {
+        boost::random::uniform_int_distribution<size_t> along(0, d.path.size() - 1);
+        const Cell c = d.path[along(rng)].cell;
+        const Cell n{std::clamp(c.x + near(rng), 0, g.width() - 1),
+                     std::clamp(c.y + near(rng), 0, g.height() - 1)};
+        cell = g.index(n);
+      }
+      if (cell == g.index(goal) || dynamic[static_cast<size_t>(cell)]) continue;
+      dynamic[static_cast<size_t>(cell)] = 1;
+      blocked.push_back(cell);
+    }
+    build(g, dynamic, r);
+  }
+  EXPECT_GT(found, 500);
+  EXPECT_GT(moves, 30);
+  EXPECT_EQ(dstar.restarts(), 1) << "every change was repaired, none restarted";
+  EXPECT_LT(dstar_exp, astar_exp) << "repairs expand fewer cells than searches from scratch";
+  std::printf("1000 changes (%d robot moves): expansions D* Lite %lld, A* from scratch %lld\n",
+              moves, dstar_exp, astar_exp);
+}
+
+INSTANTIATE_TEST_SUITE_P(Connectivity, DStarLiteAgainstAStar,
+                         ::testing::Values(Connectivity::four, Connectivity::eight),
+                         [](const auto& info) {
+                           return info.param == Connectivity::four ? std::string("four")
+                                                                   : std::string("eight");
+                         });
+
+TEST(DStarLite, RestartsOnANewGridOrGoal) {
+  Grid g(10, 10), h(10, 10);
+  h.set_blocked({5, 5}, true);
+  RiskMap r;
+  r.reset(g, 1);
+  DStarLite dstar;
+  PlanResult res;
+  dstar.solve({{0, 0}, {9, 9}, 0}, r, {}, res);
+  dstar.solve({{0, 0}, {9, 9}, 0}, r, {}, res);
+  EXPECT_EQ(dstar.restarts(), 1);
+  dstar.solve({{0, 0}, {9, 8}, 0}, r, {}, res);
+  EXPECT_EQ(dstar.restarts(), 2);
+  r.reset(h, 1);
+  dstar.solve({{0, 0}, {9, 8}, 0}, r, {}, res);
+  EXPECT_EQ(dstar.restarts(), 3);
+  EXPECT_EQ(res.cost, 17.0);
+}
+
+TEST(DStarLite, ResumesAfterALimit) {
+  Grid g(30, 30);
+  for (int y = 0; y < 29; ++y) g.set_blocked({15, y}, true);
+  RiskMap r;
+  r.reset(g, 1);
+  DStarLite dstar;
+  AStar astar;
+  PlanResult res, ref;
+  astar.solve({{0, 0}, {29, 0}, 0}, r, {}, ref);
+  dstar.solve({{0, 0}, {29, 0}, 0}, r, {.max_expansions = 10}, res);
+  EXPECT_EQ(res.status, PlanStatus::limit_reached);
+  int calls = 1;
+  while (res.status == PlanStatus::limit_reached && calls < 1000) {
+    dstar.solve({{0, 0}, {29, 0}, 0}, r, {.max_expansions = 10}, res);
+    ++calls;
+  }
+  ASSERT_EQ(res.status, PlanStatus::found);
+  EXPECT_GT(calls, 5);
+  EXPECT_EQ(res.cost, ref.cost);
+  EXPECT_EQ(dstar.restarts(), 1);
+}
+
+}  // namespace
