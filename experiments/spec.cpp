@@ -472,7 +472,7 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
                                              "' cannot use the timed risk model '" +
                                              ms.risk["type"].get<std::string>() + "'" + in_cfg);
       if (!risk->timed() && planner->capabilities().needs_timed)
-        input_error(at.child("risk"), "planner '" + ms.planner["type"].get<std::string>() +
+        input_error(at.child("planner"), "planner '" + ms.planner["type"].get<std::string>() +
                                           "' needs a timed risk model, '" +
                                           ms.risk["type"].get<std::string>() + "' is not" + in_cfg);
     }

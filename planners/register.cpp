@@ -25,7 +25,7 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
   planners.add("spacetime_astar",
                "A* over (cell, tick) with waits; vertex and swap conflicts from timed layers",
                {}, [](const Params&) { return std::make_unique<SpaceTimeAStar>(); });
-  planners.add("sipp", "safe interval path planning over timed layers (Phillips & Likhachev 2011)",
+  planners.add("sipp", "Safe Interval Path Planning over timed layers (Phillips & Likhachev 2011)",
                {}, [](const Params&) { return std::make_unique<Sipp>(); });
   planners.add("dstar_lite",
                "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
@@ -45,7 +45,7 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
             arrival, [](const Params& p) { return std::make_unique<ArrivalTimeRisk>(p); });
 
   ParamSpecs timed = gate_params(10);
-  timed.push_back(param::choice("beyond", "last", {"last", "snapshot"},
+  timed.push_back(param::choice("beyond", "snapshot", {"last", "snapshot"},
                                 "beyond the horizon: the last forecast layer, or the current estimates"));
   risks.add("timed",
             "layer k = the gates of tick t0+k, for planners that wait (space-time A*, SIPP)", timed,

@@ -18,8 +18,9 @@
 //                below). Beyond the horizon (k > H) the world is judged
 //                against the last forecast layer (`beyond` = "last": the
 //                RiskMap clamps k to layer H) or against the snapshot, the
-//                current estimated cells only ("snapshot": an extra layer
-//                H + 1 with those cells).
+//                current estimated cells only ("snapshot", the default: an
+//                extra layer H + 1 with those cells). "last" keeps the
+//                widest gates forever and often walls the robot in.
 // Parameters: horizon H (ticks, typ. 5-20), gate_probability p (typ. 0.9-0.99),
 // max_radius (cells).
 //

@@ -1,0 +1,195 @@
+// D* Lite repair against A* from scratch, and SIPP against space-time A*
+// (docs/performance.md, "Grid planners over time").
+//
+// BM_DStarLiteRepair, BM_AStarAfterChange: a 200 x 200 grid, each cell
+//   static with probability 0.2 (about the paper's 8000), 4-connected, from
+//   (1,1) to (198,198); the first seed from kSeed whose map is solvable.
+//   kMaps risk maps are cycled: the base map, then the base with one cell of
+//   the base's A* path blocked (cells spread along the path, so the change
+//   lies on the current path and forces a repair), the base again, and so
+//   on: consecutive maps differ by one cell. D* Lite keeps its search over
+//   the cycle (each solve() compares layer 0 with the map it last saw and
+//   repairs); A* searches each map from scratch. Counters: expansions per
+//   query, restarts of D* Lite (1: every change was repaired), cost.
+// BM_SpaceTimeAStar/H, BM_Sipp/H: the paper's 200x200 configuration (8000
+//   static cells, 2000 axis_bounce obstacles, speeds 0.2..1), built through
+//   the plugin registry as planning_step_bench does; a UKF is warmed up for
+//   20 ticks and kFrames forecasts of consecutive ticks are turned into
+//   `timed` risk maps (horizon H, gate 0.95, beyond "snapshot"); each
+//   iteration plans from (1,1) to (198,198) on the next map. Counters, from
+//   one pass over the kFrames maps: expansions (per query), found (share of
+//   queries with a path), arrival_sum (sum of arrival ticks - t0 over the
+//   queries with a path; equal for both planners).
+#include <benchmark/benchmark.h>
+
+#include <optional>
+
+#include <boost/random/bernoulli_distribution.hpp>
+
+#include "core/random.hpp"
+#include "estimators/ukf.hpp"
+#include "experiments/plugins.hpp"
+#include "planners/astar.hpp"
+#include "planners/dstar_lite.hpp"
+#include "planners/risk_models.hpp"
+#include "planners/sipp.hpp"
+#include "planners/spacetime_astar.hpp"
+#include "worlds/world.hpp"
+
+namespace {
+
+using namespace foresight;
+using namespace foresight::planners;
+
+constexpr int kSize = 200;
+constexpr int kMaps = 32;
+constexpr std::uint64_t kSeed = 20260105;
+const Cell kStart{1, 1}, kGoal{198, 198};
+
+struct ChangeSet {
+  Grid grid;
+  std::vector<RiskMap> maps;  // base, base + cell 1, base, base + cell 2, ...
+};
+
+const ChangeSet& change_set() {
+  static const ChangeSet set = [] {
+    ChangeSet s;
+    AStar a;
+    RiskMap r;
+    PlanResult res;
+    for (std::uint64_t seed = kSeed;; ++seed) {
+      Grid g(kSize, kSize);
+      Rng rng = make_rng(seed);
+      boost::random::bernoulli_distribution<double> blocked(0.2);
+      for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), blocked(rng));
+      g.set_blocked(kStart, false);
+      g.set_blocked(kGoal, false);
+      r.reset(g, 1);
+      a.solve({kStart, kGoal, 0}, r, {}, res);
+      if (res.status == PlanStatus::found) {
+        s.grid = g;
+        break;
+      }
+    }
+    s.maps.resize(kMaps);
+    for (int k = 0; k < kMaps; ++k) {
+      s.maps[static_cast<size_t>(k)].reset(s.grid, 1);
+      if (k % 2 == 1) {  // a cell of the base path, spread from 5 % to 95 % of it
+        const size_t at = res.path.size() * static_cast<size_t>(5 + 90 * (k / 2) / (kMaps / 2)) / 100;
+        s.maps[static_cast<size_t>(k)].block(s.grid.index(res.path[at].cell), 0);
+      }
+    }
+    return s;
+  }();
+  return set;
+}
+
+template <class P>
+void after_change(benchmark::State& state, P& planner) {
+  const ChangeSet& s = change_set();
+  PlanResult res;
+  planner.solve({kStart, kGoal, 0}, s.maps[0], {}, res);  // the first, full search
+  long long expansions = 0;
+  size_t k = 1;
+  for (auto _ : state) {
+    planner.solve({kStart, kGoal, 0}, s.maps[k], {}, res);
+    benchmark::DoNotOptimize(res.path.data());
+    expansions += res.stats.expansions;
+    k = (k + 1) % s.maps.size();
+  }
+  state.counters["expansions"] =
+      benchmark::Counter(static_cast<double>(expansions), benchmark::Counter::kAvgIterations);
+  state.counters["cost"] = res.cost;
+}
+
+void BM_DStarLiteRepair(benchmark::State& state) {
+  DStarLite d;
+  after_change(state, d);
+  state.counters["restarts"] = static_cast<double>(d.restarts());
+}
+BENCHMARK(BM_DStarLiteRepair)->Unit(benchmark::kMicrosecond);
+
+void BM_AStarAfterChange(benchmark::State& state) {
+  AStar a;
+  after_change(state, a);
+}
+BENCHMARK(BM_AStarAfterChange)->Unit(benchmark::kMicrosecond);
+
+// ---- SIPP against space-time A* on the paper's 200x200 configuration --------
+
+constexpr int kFrames = 16;
+
+std::vector<RiskMap> timed_maps(int horizon) {
+  experiments::Plugins plugins;
+  experiments::register_builtin(plugins);
+  const json w = resolve_plugin("world", json::parse(R"({
+    "type": "random_grid", "width": 200, "height": 200, "static_obstacles": 8000,
+    "connectivity": 4,
+    "dynamic_obstacles": {"type": "axis_bounce", "count": 2000, "speed_min": 0.2, "speed_max": 1.0}
+  })"), Location{}, plugins.lookup());
+  const json sj = resolve_plugin("sensor", json{{"type", "gaussian_position"}, {"noise_std", 0.3}},
+                                 Location{}, plugins.lookup());
+  Rng world_rng = make_rng(derive_seed(kSeed, 0, 0, "world"));
+  Rng sensor_rng = make_rng(derive_seed(kSeed, 0, 0, "sensor"));
+  static std::optional<worlds::World> world;  // the maps point at its grid
+  world.emplace(plugins.worlds.make(w)->generate(world_rng));
+  auto sensor = plugins.sensors.make(sj);
+  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const int n = static_cast<int>(world->obstacles().size());
+  ukf.reset({kSize, kSize, n, 1.0, 0.3});
+  std::vector<Measurement> z;
+  const TimedRisk model(Params(json{{"horizon", horizon},
+                                    {"gate_probability", 0.95},
+                                    {"max_radius", 10},
+                                    {"beyond", "snapshot"}}));
+  static std::vector<Forecast> forecasts;  // the maps keep a view of them
+  forecasts.assign(kFrames, Forecast{});
+  std::vector<RiskMap> maps(kFrames);
+  for (int t = 0; t < 20 + kFrames; ++t) {
+    sensor->measure(*world, kStart, sensor_rng, z);
+    ukf.step(t, z, nullptr);
+    if (t >= 20) {
+      const auto k = static_cast<size_t>(t - 20);
+      ukf.forecast(horizon, forecasts[k]);
+      model.build(world->grid(), forecasts[k], maps[k]);
+    }
+    world->step();
+  }
+  return maps;
+}
+
+template <class P>
+void timed_queries(benchmark::State& state) {
+  const auto maps = timed_maps(static_cast<int>(state.range(0)));
+  P planner;
+  PlanResult res;
+  size_t k = 0;
+  for (auto _ : state) {
+    planner.solve({kStart, kGoal, 0}, maps[k], {}, res);
+    benchmark::DoNotOptimize(res.path.data());
+    k = (k + 1) % maps.size();
+  }
+  // Counters from one untimed pass over the kFrames maps, so that both
+  // planners report the same queries whatever their iteration counts.
+  long long expansions = 0, found = 0, arrival = 0;
+  for (const auto& m : maps) {
+    planner.solve({kStart, kGoal, 0}, m, {}, res);
+    expansions += res.stats.expansions;
+    if (res.status == PlanStatus::found) {
+      ++found;
+      arrival += static_cast<long long>(res.path.size()) - 1;
+    }
+  }
+  const auto n = static_cast<double>(maps.size());
+  state.counters["expansions"] = static_cast<double>(expansions) / n;
+  state.counters["found"] = static_cast<double>(found) / n;
+  state.counters["arrival_sum"] = static_cast<double>(arrival);
+}
+
+void BM_SpaceTimeAStar(benchmark::State& state) { timed_queries<SpaceTimeAStar>(state); }
+BENCHMARK(BM_SpaceTimeAStar)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_Sipp(benchmark::State& state) { timed_queries<Sipp>(state); }
+BENCHMARK(BM_Sipp)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
