@@ -30,7 +30,8 @@ bool DStarLite::geometric(int x, int y, int m) const {
   const int nx = x + moves::kDx[m], ny = y + moves::kDy[m];
   if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) return false;
   if (m < 4) return true;
-  return !static_[static_cast<size_t>(y * width_ + nx)] && !static_[static_cast<size_t>(ny * width_ + x)];
+  return !static_[static_cast<size_t>(y * width_ + nx)] &&
+         !static_[static_cast<size_t>(ny * width_ + x)];
 }
 
 double DStarLite::cost(int v, int m) const {
@@ -113,8 +114,10 @@ void DStarLite::heap_update(int cell, Key k) {
   const auto i = static_cast<size_t>(pos_[static_cast<size_t>(cell)]);
   const bool up = less(k, heap_[i].key);
   heap_[i].key = k;
-  if (up) sift_up(i);
-  else sift_down(i);
+  if (up)
+    sift_up(i);
+  else
+    sift_down(i);
 }
 
 void DStarLite::heap_remove(int cell) {
@@ -125,8 +128,10 @@ void DStarLite::heap_remove(int cell) {
   if (i == heap_.size()) return;
   heap_[i] = last;
   pos_[static_cast<size_t>(last.cell)] = static_cast<int>(i);
-  if (i > 0 && before(last, heap_[(i - 1) / 2])) sift_up(i);
-  else sift_down(i);
+  if (i > 0 && before(last, heap_[(i - 1) / 2]))
+    sift_up(i);
+  else
+    sift_down(i);
 }
 
 // ---- D* Lite, Fig. 4 ---------------------------------------------------------
@@ -135,8 +140,10 @@ void DStarLite::update_vertex(int u) {
   const auto i = static_cast<size_t>(u);
   const bool queued = pos_[i] >= 0;
   if (g_[i] != rhs_[i]) {
-    if (queued) heap_update(u, key_of(u));
-    else heap_insert(u, key_of(u));
+    if (queued)
+      heap_update(u, key_of(u));
+    else
+      heap_insert(u, key_of(u));
   } else if (queued) {
     heap_remove(u);
   }
@@ -209,7 +216,8 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
   const auto st = static_cast<size_t>(start_);
   while (!heap_.empty() && (less(heap_[0].key, key_of(start_)) || rhs_[st] > g_[st])) {
     if (limit.max_expansions > 0 && expansions >= limit.max_expansions) return false;
-    if (limit.max_time_ms > 0.0 && (expansions & 255) == 0 && clock.elapsed_ms() > limit.max_time_ms)
+    if (limit.max_time_ms > 0.0 && (expansions & 255) == 0 &&
+        clock.elapsed_ms() > limit.max_time_ms)
       return false;
     const int u = heap_[0].cell;
     const auto ui = static_cast<size_t>(u);
@@ -310,7 +318,8 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     }
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return finish(PlanStatus::invalid_start);
+  if (!grid.in_bounds(req.start) || grid.blocked(req.start))
+    return finish(PlanStatus::invalid_start);
   if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
   const std::uint8_t* layer0 = risk.layer(0);
   const bool same = active_ && grid_ == &grid && width_ == grid.width() &&

@@ -106,8 +106,8 @@ class DStarLite final : public Planner {
   double km_ = 0.0;
   std::vector<double> g_, rhs_;
   std::vector<Entry> heap_;
-  std::vector<int> pos_;              // index in heap_, -1 when not queued
-  std::vector<std::uint32_t> seen_;   // path extraction stamps
+  std::vector<int> pos_;             // index in heap_, -1 when not queued
+  std::vector<std::uint32_t> seen_;  // path extraction stamps
   std::uint32_t seen_gen_ = 0;
   long long restarts_ = 0;
 };

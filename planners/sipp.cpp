@@ -47,7 +47,8 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     out.status = s;
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return finish(PlanStatus::invalid_start);
+  if (!grid.in_bounds(req.start) || grid.blocked(req.start))
+    return finish(PlanStatus::invalid_start);
   if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
   if (req.start == req.goal) {
     out.path.push_back({req.start, req.t0});
@@ -81,9 +82,9 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   auto f_of = [&](int cell, int g) { return g + moves::ticks(grid.cell(cell), req.goal, conn); };
   auto push = [&](int id) {
     const State& s = pool_[static_cast<size_t>(id)];
-    open_.push_back({moves::key(static_cast<std::uint32_t>(f_of(s.cell, s.g)),
-                                static_cast<std::uint32_t>(s.g)),
-                     static_cast<std::uint32_t>(id)});
+    open_.push_back(
+        {moves::key(static_cast<std::uint32_t>(f_of(s.cell, s.g)), static_cast<std::uint32_t>(s.g)),
+         static_cast<std::uint32_t>(id)});
     std::push_heap(open_.begin(), open_.end(), moves::later);
   };
 

@@ -51,9 +51,9 @@ class Sipp final : public Planner {
   static constexpr int kForever = 1 << 29;
   struct State {  // one safe interval of one cell, and the search's node for it
     int cell;
-    int lo, hi;   // ticks - t0, hi = kForever when unbounded
-    int g;        // earliest arrival found, -1 when not reached
-    int parent;   // state id of the predecessor
+    int lo, hi;  // ticks - t0, hi = kForever when unbounded
+    int g;       // earliest arrival found, -1 when not reached
+    int parent;  // state id of the predecessor
     bool closed;
   };
   /// The first state id and count of `cell`'s intervals, computing them once per call.

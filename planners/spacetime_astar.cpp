@@ -39,7 +39,8 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
     out.status = s;
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return finish(PlanStatus::invalid_start);
+  if (!grid.in_bounds(req.start) || grid.blocked(req.start))
+    return finish(PlanStatus::invalid_start);
   if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
   if (req.start == req.goal) {
     out.path.push_back({req.start, req.t0});

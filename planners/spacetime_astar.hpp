@@ -48,9 +48,9 @@ class SpaceTimeAStar final : public Planner {
 
  private:
   struct Node {
-    std::uint32_t stamp;  // generation << 1 | closed
-    std::uint32_t g;      // arrival tick - t0
-    std::uint32_t parent; // state id of the predecessor
+    std::uint32_t stamp;   // generation << 1 | closed
+    std::uint32_t g;       // arrival tick - t0
+    std::uint32_t parent;  // state id of the predecessor
   };
   std::uint32_t generation_ = 0;
   int cells_ = 0;

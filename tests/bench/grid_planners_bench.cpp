@@ -75,7 +75,8 @@ const ChangeSet& change_set() {
     for (int k = 0; k < kMaps; ++k) {
       s.maps[static_cast<size_t>(k)].reset(s.grid, 1);
       if (k % 2 == 1) {  // a cell of the base path, spread from 5 % to 95 % of it
-        const size_t at = res.path.size() * static_cast<size_t>(5 + 90 * (k / 2) / (kMaps / 2)) / 100;
+        const size_t at =
+            res.path.size() * static_cast<size_t>(5 + 90 * (k / 2) / (kMaps / 2)) / 100;
         s.maps[static_cast<size_t>(k)].block(s.grid.index(res.path[at].cell), 0);
       }
     }
@@ -126,7 +127,8 @@ std::vector<RiskMap> timed_maps(int horizon) {
     "type": "random_grid", "width": 200, "height": 200, "static_obstacles": 8000,
     "connectivity": 4,
     "dynamic_obstacles": {"type": "axis_bounce", "count": 2000, "speed_min": 0.2, "speed_max": 1.0}
-  })"), Location{}, plugins.lookup());
+  })"),
+                                Location{}, plugins.lookup());
   const json sj = resolve_plugin("sensor", json{{"type", "gaussian_position"}, {"noise_std", 0.3}},
                                  Location{}, plugins.lookup());
   Rng world_rng = make_rng(derive_seed(kSeed, 0, 0, "world"));

@@ -230,4 +230,52 @@ TEST_F(Runner, TimedRiskNeedsATimedPlanner) {
   }
 }
 
+TEST_F(Runner, APlannerThatSearchesInTimeNeedsATimedRiskModel) {
+  // Decided by the capability, whatever the plugin's name.
+  plugins.planners.add("deep", "a planner that searches in time", {}, [](const Params&) {
+    struct Deep final : planners::Planner {
+      planners::PlannerCapabilities capabilities() const override {
+        return {.timed = true, .needs_timed = true, .waits = true};
+      }
+      void solve(const planners::PlanRequest&, const planners::RiskMap&, const planners::Termination&,
+                 planners::PlanResult& out) override {
+        out.status = planners::PlanStatus::no_path;
+      }
+    };
+    return std::make_unique<Deep>();
+  });
+  for (const char* risk : {"snapshot", "swept"}) {
+    const ExperimentSpec spec = load(std::string(R"({"trials": 1, "methods": [{"label": "a", "planner": "deep", "risk": ")") +
+                                     risk + R"("}]})");
+    try {
+      check_runnable(spec, plugins);
+      ADD_FAILURE() << "accepted with " << risk;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("/methods/0/planner: planner 'deep' needs a timed risk model, '" +
+                                           std::string(risk) + "' is not"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  for (const char* risk : {"timed", "arrival_time"}) {
+    const ExperimentSpec spec = load(std::string(R"({"trials": 1, "methods": [{"label": "a", "planner": "deep", "risk": ")") +
+                                     risk + R"("}]})");
+    EXPECT_NO_THROW(check_runnable(spec, plugins)) << risk;
+  }
+}
+
+TEST_F(Runner, GridPlannersRunATrialToTheEnd) {
+  // Each new planner with a risk model it accepts, through the real runner.
+  for (const char* m : {R"({"label": "st", "planner": "spacetime_astar", "risk": {"type": "timed", "horizon": 4}})",
+                        R"({"label": "sipp", "planner": "sipp", "risk": {"type": "timed", "horizon": 4}})",
+                        R"({"label": "dstar", "planner": "dstar_lite", "risk": "snapshot"})"}) {
+    const ExperimentSpec spec = load(std::string(R"({"trials": 1, "world": {"width": 20, "height": 20, "static_obstacles": 40,
+      "dynamic_obstacles": {"count": 5}}, "methods": [)") + m + "]}");
+    ASSERT_NO_THROW(check_runnable(spec, plugins)) << m;
+    const TrialResult r = run_trial(plugins, spec, 0, 0, 0);
+    EXPECT_GT(r.plans, 0) << m;
+    EXPECT_TRUE(r.success || !r.failure.empty()) << m;
+  }
+}
+
 }  // namespace

@@ -3,6 +3,8 @@
 // next to the current path, and robot moves along the path).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <boost/random/bernoulli_distribution.hpp>
 #include <boost/random/uniform_int_distribution.hpp>
 
@@ -73,7 +75,8 @@ TEST_P(DStarLiteAgainstAStar, EqualsAStarAfterEachOf1000Changes) {
     }
     if (a.status == PlanStatus::found) {
       ++found;
-      ASSERT_NEAR(d.cost, a.cost, 1e-9) << "after change " << change << " restarts " << dstar.restarts();
+      ASSERT_NEAR(d.cost, a.cost, 1e-9)
+          << "after change " << change << " restarts " << dstar.restarts();
       check_path(r, req, d);
     }
     // The next change: a robot move along the plan, or a cell toggled.

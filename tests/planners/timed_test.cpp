@@ -3,6 +3,8 @@
 // space-time A* on seeded random timed instances.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <boost/random/bernoulli_distribution.hpp>
 #include <boost/random/uniform_int_distribution.hpp>
 
@@ -261,8 +263,9 @@ TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
   EXPECT_GT(found, 150);
   EXPECT_GT(none, 0);
   EXPECT_LT(exp_sipp, exp_st);
-  std::printf("400 instances: %d found, %d without a path; expansions: space-time A* %lld, SIPP %lld\n",
-              found, none, exp_st, exp_sipp);
+  std::printf(
+      "400 instances: %d found, %d without a path; expansions: space-time A* %lld, SIPP %lld\n",
+      found, none, exp_st, exp_sipp);
 }
 
 }  // namespace
