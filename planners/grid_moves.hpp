@@ -54,9 +54,14 @@ struct Entry {
 inline std::uint64_t key(std::uint32_t f, std::uint32_t g) {
   return (static_cast<std::uint64_t>(f) << 32) | (~g);
 }
-/// Heap order for std::push_heap / pop_heap (a min-heap on (key, node)).
-inline bool later(const Entry& a, const Entry& b) {
-  return a.key > b.key || (a.key == b.key && a.node > b.node);
-}
+/// Heap order for std::push_heap / pop_heap (a min-heap on (key, node)); a
+/// function object, so that the heap's calls are inlined (a function
+/// pointer was not: 13 % of SIPP's profile).
+struct Later {
+  bool operator()(const Entry& a, const Entry& b) const {
+    return a.key > b.key || (a.key == b.key && a.node > b.node);
+  }
+};
+inline constexpr Later later{};
 
 }  // namespace foresight::planners::moves

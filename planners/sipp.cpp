@@ -15,14 +15,14 @@ void Sipp::clear() {
   generation_ = 0;
 }
 
-std::pair<int, int> Sipp::intervals(const RiskMap& risk, int cell, int start) {
+std::pair<int, int> Sipp::intervals(int cell, int start) {
   const auto c = static_cast<size_t>(cell);
   if (stamp_[c] == generation_) return {first_[c], count_[c]};
   const int first = static_cast<int>(pool_.size());
-  const int last = risk.layers() - 1;
+  const int last = static_cast<int>(layers_.size()) - 1;
   int lo = -1;  // start of the current free run, -1 outside one
   for (int k = 0; k <= last; ++k) {
-    const bool free = !risk.blocked(cell, k) || (k == 0 && cell == start);
+    const bool free = !layers_[static_cast<size_t>(k)][c] || (k == 0 && cell == start);
     if (free && lo < 0) lo = k;
     if (!free && lo >= 0) {
       pool_.push_back({cell, lo, k - 1, -1, -1, false});
@@ -67,10 +67,12 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   }
   pool_.clear();
   open_.clear();
+  layers_.resize(static_cast<size_t>(risk.layers()));
+  for (int k = 0; k < risk.layers(); ++k) layers_[static_cast<size_t>(k)] = risk.layer(k);
   const int start = grid.index(req.start), goal = grid.index(req.goal);
 
   // The goal is reached only in its unbounded safe interval.
-  const auto [gfirst, gcount] = intervals(risk, goal, start);
+  const auto [gfirst, gcount] = intervals(goal, start);
   if (gcount == 0 || pool_[static_cast<size_t>(gfirst + gcount - 1)].hi != kForever)
     return finish(PlanStatus::no_path);
   const Connectivity conn = grid.connectivity();
@@ -88,7 +90,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     std::push_heap(open_.begin(), open_.end(), moves::later);
   };
 
-  const int s0 = intervals(risk, start, start).first;  // its first interval starts at 0
+  const int s0 = intervals(start, start).first;  // its first interval starts at 0
   pool_[static_cast<size_t>(s0)].g = 0;
   push(s0);
   long long expansions = 0, generated = 0;
@@ -137,7 +139,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
       if (!moves::geometric(grid, x, y, m)) continue;
       const int b = a + moves::kDy[m] * w + moves::kDx[m];
       if (grid.blocked(b)) continue;
-      const auto [first, count] = intervals(risk, b, start);
+      const auto [first, count] = intervals(b, start);
       for (int j = first; j < first + count; ++j) {
         State& nb = pool_[static_cast<size_t>(j)];
         const int t = std::max(g + 1, nb.lo);  // earliest arrival in this interval

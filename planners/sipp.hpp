@@ -57,12 +57,13 @@ class Sipp final : public Planner {
     bool closed;
   };
   /// The first state id and count of `cell`'s intervals, computing them once per call.
-  std::pair<int, int> intervals(const RiskMap& risk, int cell, int start);
+  std::pair<int, int> intervals(int cell, int start);
 
   std::uint32_t generation_ = 0;
   std::vector<std::uint32_t> stamp_;  // per cell: intervals computed in this generation
   std::vector<int> first_, count_;    // per cell: its states in pool_
   std::vector<State> pool_;
+  std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   std::vector<moves::Entry> open_;
 };
 

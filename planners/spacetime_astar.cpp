@@ -49,6 +49,9 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
   const int n = grid.size(), w = grid.width();
   const int last = risk.layers() - 1;
   const size_t states = static_cast<size_t>(n) * static_cast<size_t>(last + 1);
+  // State ids are 32-bit and a node is 12 bytes: past kMaxStates (about
+  // 800 MB) the search is refused as over its limit rather than allocated.
+  if (states > kMaxStates) return finish(PlanStatus::limit_reached);
   if (n != cells_) {
     nodes_.assign(states, Node{0, 0, 0});
     cells_ = n;

@@ -26,6 +26,7 @@
 //
 // Memory: one node per state, stamped with a generation (no clearing
 // between calls); the open list is a binary heap whose capacity is reused.
+// More than kMaxStates states (cells x layers) give limit_reached.
 // Capabilities: timed, waits, needs_timed.
 #pragma once
 
@@ -45,6 +46,8 @@ class SpaceTimeAStar final : public Planner {
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
   void clear() override;
+
+  static constexpr size_t kMaxStates = size_t{1} << 26;
 
  private:
   struct Node {
