@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "core/error.hpp"
@@ -17,6 +18,7 @@ const char* type_name(ParamType t) {
     case ParamType::choice: return "string";
     case ParamType::cell: return "cell [x, y]";
     case ParamType::plugin: return "object";
+    case ParamType::path: return "path";
   }
   return "?";
 }
@@ -56,6 +58,7 @@ std::string ParamSpec::range_text() const {
     case ParamType::choice: return "one of " + join(choices, ", ");
     case ParamType::plugin: return "a registered " + kind;
     case ParamType::cell: return "[x, y] inside the grid";
+    case ParamType::path: return "relative to the experiment file";
     default: return "";
   }
 }
@@ -106,6 +109,11 @@ ParamSpec cell(std::string name, std::string doc) {
   p.type = ParamType::cell;
   p.default_value = nullptr;
   p.doc = std::move(doc);
+  return p;
+}
+ParamSpec path(std::string name, std::string def, std::string doc) {
+  ParamSpec p = string(std::move(name), std::move(def), std::move(doc));
+  p.type = ParamType::path;
   return p;
 }
 ParamSpec plugin(std::string name, std::string kind, std::string default_type, std::string doc) {
@@ -221,6 +229,13 @@ json check_value(const ParamSpec& spec, const json& v, const Location& at,
           !v[1].is_number_integer())
         expected("a cell [x, y] of two integers");
       return v;
+    case ParamType::path: {
+      if (!v.is_string()) expected("a file path (string)");
+      const std::filesystem::path given(v.get<std::string>());
+      if (given.empty() || given.is_absolute()) return v;
+      const std::filesystem::path base = std::filesystem::path(at.file).parent_path();
+      return json((base / given).lexically_normal().generic_string());
+    }
     case ParamType::plugin: {
       const std::string def = spec.default_value.value("type", "");
       return resolve_plugin(spec.kind, v, at, tables, def);

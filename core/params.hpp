@@ -26,7 +26,7 @@ namespace foresight {
 
 using json = nlohmann::json;
 
-enum class ParamType { boolean, integer, number, string, choice, cell, plugin };
+enum class ParamType { boolean, integer, number, string, choice, cell, plugin, path };
 
 /// Human name of a type, as printed by `foresight list` and in errors.
 const char* type_name(ParamType t);
@@ -57,6 +57,10 @@ ParamSpec choice(std::string name, std::string def, std::vector<std::string> cho
                  std::string doc);
 /// A cell [x, y]; `null` default lets the plugin compute it.
 ParamSpec cell(std::string name, std::string doc);
+/// A file path. A relative path given in an experiment file is resolved
+/// against that file's directory (the Location's file), so the resolved value
+/// names the same file from the working directory; "" stays "".
+ParamSpec path(std::string name, std::string def, std::string doc);
 /// A nested plugin of registry `kind`, e.g. {"type": "axis_bounce", "count": 20}.
 ParamSpec plugin(std::string name, std::string kind, std::string default_type, std::string doc);
 }  // namespace param

@@ -1,9 +1,9 @@
-add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp)
+add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp tools.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
          SQLite::SQLite3 Threads::Threads
-  PRIVATE foresight_warnings)
+  PRIVATE Boost::program_options foresight_warnings)
 # The version recorded with results: project version and `git describe`, refreshed at every build.
 add_custom_target(foresight_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}

@@ -15,6 +15,7 @@
 #include "experiments/run.hpp"
 #include "experiments/spec.hpp"
 #include "experiments/summary.hpp"
+#include "experiments/tools.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -28,6 +29,8 @@ const char* kUsage =
     "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
     "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
     "  list [--json | --markdown]\n"
+    "  plan --map FILE --start X,Y --goal X,Y [--planner NAME] [--set k=v]... [--json]\n"
+    "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 struct Usage : std::runtime_error {
@@ -189,6 +192,8 @@ int main(int argc, char** argv) {
     if (cmd == "run") return cmd_run(args, plugins, command);
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "list") return cmd_list(args, plugins);
+    if (cmd == "plan") return cmd_plan(args, plugins);
+    if (cmd == "scen") return cmd_scen(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;

@@ -9,7 +9,8 @@ PACKAGES="build-essential cmake pkg-config git ca-certificates \
 libeigen3-dev nlohmann-json3-dev libboost-dev libboost-program-options-dev \
 libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev \
 libompl-dev libfcl-dev libboost-serialization-dev libboost-filesystem-dev \
-libboost-system-dev libode-dev"
+libboost-system-dev libode-dev \
+libyaml-cpp-dev libpng-dev"
 
 missing=""
 for p in $PACKAGES; do

@@ -27,8 +27,7 @@ ParamSpecs RandomGrid::params() {
       param::boolean("require_path", true,
                      "redraw the static map until start and goal are connected"),
       param::integer("max_redraws", 1000, 1, 1e6, "redraws before giving up (an input error)"),
-      param::plugin("dynamic_obstacles", "motion", "axis_bounce",
-                    "the moving obstacles: a motion model with its count"),
+      dynamic_obstacles_param(),
   };
 }
 
@@ -95,9 +94,7 @@ World RandomGrid::generate(Rng& rng) const {
       throw InputError("", "no map with a path from start to goal in " +
                                std::to_string(max_redraws_) + " draws: too many static obstacles");
   }
-  std::vector<Obstacle> obstacles;
-  if (motion_) motion_->place(grid, start_, goal_, rng, obstacles);
-  return World(std::move(grid), start_, goal_, motion_, std::move(obstacles));
+  return populate(std::move(grid), start_, goal_, motion_, rng);
 }
 
 }  // namespace foresight::worlds

@@ -4,6 +4,8 @@
 
 #include "worlds/axis_bounce.hpp"
 #include "worlds/gaussian_sensor.hpp"
+#include "worlds/map_file.hpp"
+#include "worlds/map_world.hpp"
 #include "worlds/random_grid.hpp"
 
 namespace foresight::worlds {
@@ -18,6 +20,23 @@ void World::truth_window(int horizon, TruthWindow& out) const {
     if (k > 0 && motion_) motion_->step(grid_, o);
     for (int i = 0; i < out.count; ++i) out.positions[static_cast<size_t>(k * out.count + i)] = o[static_cast<size_t>(i)].p;
   }
+}
+
+ParamSpec dynamic_obstacles_param() {
+  return param::plugin("dynamic_obstacles", "motion", "axis_bounce",
+                       "the moving obstacles: a motion model with its count");
+}
+
+std::shared_ptr<const ObstacleMotion> make_motion(const Registry<ObstacleMotion>& motions,
+                                                  const Params& world) {
+  return motions.make(world.at("dynamic_obstacles"));
+}
+
+World populate(Grid grid, Cell start, Cell goal, std::shared_ptr<const ObstacleMotion> motion,
+               Rng& rng) {
+  std::vector<Obstacle> obstacles;
+  if (motion) motion->place(grid, start, goal, rng, obstacles);
+  return World(std::move(grid), start, goal, std::move(motion), std::move(obstacles));
 }
 
 bool connected(const Grid& grid, Cell start, Cell goal) {
@@ -64,10 +83,29 @@ void register_plugins(Registry<WorldGenerator>& worlds, Registry<ObstacleMotion>
   worlds.add("random_grid", "W x H grid, uniformly random static cells (paper 2.4)",
              RandomGrid::params(),
              [&motions](const Params& p) {
-               std::shared_ptr<const ObstacleMotion> m = motions.make(p.at("dynamic_obstacles"));
-               return std::make_unique<RandomGrid>(p, std::move(m));
+               return std::make_unique<RandomGrid>(p, make_motion(motions, p));
              },
              RandomGrid::check);
+  worlds.add("movingai_map", "a MovingAI .map file (docs/maps.md), with dynamic obstacles",
+             MapWorld::params("MovingAI .map file, relative to the experiment file"),
+             [&motions](const Params& p) {
+               const std::string file = p.string("map");
+               Grid grid = read_movingai_map(file, MapWorld::connectivity(p));
+               return std::make_unique<MapWorld>(std::move(grid), file, p, make_motion(motions, p));
+             },
+             MapWorld::check);
+  ParamSpecs ros = MapWorld::params("ROS map_server YAML file, relative to the experiment file");
+  ros.push_back(param::choice("uncertain", "blocked", {"blocked", "free"},
+                              "cells between free_thresh and occupied_thresh (or unknown)"));
+  worlds.add("ros_map", "a ROS map_server YAML + PGM/PNG map (docs/maps.md), with dynamic obstacles",
+             ros,
+             [&motions](const Params& p) {
+               const std::string file = p.string("map");
+               const Uncertain u = p.string("uncertain") == "free" ? Uncertain::free : Uncertain::blocked;
+               Grid grid = read_ros_map(file, u, MapWorld::connectivity(p)).grid;
+               return std::make_unique<MapWorld>(std::move(grid), file, p, make_motion(motions, p));
+             },
+             MapWorld::check);
   sensors.add("gaussian_position", "obstacle positions with Gaussian noise, range limit, detection",
               GaussianSensor::params(),
               [](const Params& p) { return std::make_unique<GaussianSensor>(p); });

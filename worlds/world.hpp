@@ -90,6 +90,19 @@ class Sensor {
   virtual double noise_std() const = 0;
 };
 
+/// The `dynamic_obstacles` parameter of every world generator: a motion
+/// model (registry kind "motion") with its count, default axis_bounce.
+ParamSpec dynamic_obstacles_param();
+
+/// Builds the motion model named by a resolved world's `dynamic_obstacles`.
+std::shared_ptr<const ObstacleMotion> make_motion(const Registry<ObstacleMotion>& motions,
+                                                  const Params& world);
+
+/// The world of one trial on a finished static grid: places the motion
+/// model's obstacles (when there is one) from `rng`, then wraps it all.
+World populate(Grid grid, Cell start, Cell goal, std::shared_ptr<const ObstacleMotion> motion,
+               Rng& rng);
+
 /// Registers this folder's plugins: worlds, obstacle motions and sensors.
 void register_plugins(Registry<WorldGenerator>& worlds, Registry<ObstacleMotion>& motions,
                       Registry<Sensor>& sensors);
