@@ -1,3 +1,3 @@
 # tests/worlds
-foresight_add_test(test_worlds bounce_test.cpp random_grid_test.cpp sensor_test.cpp
+foresight_add_test(test_worlds bounce_test.cpp random_grid_test.cpp sensor_test.cpp map_file_test.cpp
                    LIBS foresight::worlds)

@@ -1,0 +1,4 @@
+image: ../data/maps/tiny.pgm
+resolution: 0.5
+origin: [0, 0, 0]
+negte: 1

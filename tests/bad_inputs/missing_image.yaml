@@ -1,0 +1,3 @@
+image: nowhere.pgm
+resolution: 0.5
+origin: [0, 0, 0]
