@@ -50,6 +50,9 @@ const std::vector<BadCase> kCases = {
     {"bad_jobs", "TINY --jobs 0", "--jobs: expected at least 1 job"},
     {"set_wrong_type", "TINY --set /world/width=true", "tiny.json: /world/width: expected an integer"},
     {"unknown_option", "TINY --frobnicate", "unrecognised option '--frobnicate'"},
+    {"bad_map_world", "FILE", "bad_map_world.json: /world: "},
+    {"missing_map_world", "FILE", "no_such_map.yaml: cannot read: No such file or directory"},
+    {"map_start_blocked", "FILE", "map_start_blocked.json: /world: "},
 };
 
 class BadInput : public ::testing::TestWithParam<BadCase> {};
@@ -76,6 +79,72 @@ TEST_P(BadInput, ExitsWithOneLineAndWritesNothing) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(kCases),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(BadInput, MapWorldErrorsNameTheMapFileAndLine) {
+  const auto dir = fresh_dir("bad-map-world");
+  auto r = run_cli("validate '" + source("tests/bad_inputs/bad_map_world.json") + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("tests/bad_inputs/unknown_char.map:6:2: unknown map character 'x'"));
+  r = run_cli("validate '" + source("tests/bad_inputs/map_start_blocked.json") + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("tests/data/maps/tiny.map: start [2, 0] is a blocked cell"));
+}
+
+// Map, image and scenario files through `foresight plan` and `foresight scen`.
+// ARGS: BAD stands for tests/bad_inputs/, DATA for tests/data/maps/.
+const std::vector<BadCase> kMapCases = {
+    {"map_wrong_height", "plan --map BAD/wrong_height.map --start 0,0 --goal 1,1",
+     "wrong_height.map:9: more rows than the header's height 4"},
+    {"map_short_row", "plan --map BAD/short_row.map --start 0,0 --goal 1,1",
+     "short_row.map:6: row 1 has 2 characters, the header says width 3"},
+    {"map_unknown_char", "plan --map BAD/unknown_char.map --start 0,0 --goal 1,1",
+     "unknown_char.map:6:2: unknown map character 'x'"},
+    {"map_truncated", "plan --map BAD/truncated.map --start 0,0 --goal 1,1",
+     "truncated.map:7: truncated: the header says height 4, found 2 rows"},
+    {"map_missing_header", "plan --map BAD/missing_header.map --start 0,0 --goal 1,1",
+     "missing_header.map:3: missing header line 'height H' before 'map'"},
+    {"yaml_bad_key", "plan --map BAD/bad_key.yaml --start 0,0 --goal 1,1",
+     "bad_key.yaml:4:1: unknown key 'negte' (did you mean 'negate'?)"},
+    {"yaml_malformed", "plan --map BAD/malformed.yaml --start 0,0 --goal 1,1",
+     "malformed.yaml:3:7: malformed YAML"},
+    {"yaml_missing_image", "plan --map BAD/missing_image.yaml --start 0,0 --goal 1,1",
+     "missing_image.yaml:1:8: image '"},
+    {"pgm_truncated", "plan --map BAD/truncated_image.yaml --start 0,0 --goal 1,1",
+     "truncated.pgm:4: truncated: the pixel data has 7 bytes, 4x3 pixels need 12"},
+    {"plan_start_outside", "plan --map DATA/tiny.map --start 5,0 --goal 1,1",
+     "--start: (5,0) is outside the 5x4 map"},
+    {"plan_bad_cell", "plan --map DATA/tiny.map --start 5 --goal 1,1", "--start: expected X,Y"},
+    {"plan_missing_goal", "plan --map DATA/tiny.map --start 0,0", "missing --goal"},
+    {"plan_unknown_planner", "plan --map DATA/tiny.map --start 0,0 --goal 1,1 --planner astr",
+     "unknown planner 'astr' (did you mean 'astar'?)"},
+    {"scen_bad_field", "scen BAD/bad_field.scen", "bad_field.scen:3: expected a non-negative integer start_y"},
+    {"scen_no_map", "scen DATA/tiny.map.scen --map BAD/none.map", "none.map: cannot read"},
+    {"scen_map_not_movingai", "scen DATA/tiny.map.scen --map DATA/tiny.pgm",
+     "tiny.pgm:1: expected a header line"},
+    {"scen_map_size", "scen DATA/tiny.map.scen --map DATA/../../../data/movingai/arena.map",
+     "tiny.map.scen:2: the query's map is 5x4"},
+};
+
+class BadMapInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadMapInput, ExitsWithOneLineNamingTheFile) {
+  const BadCase& c = GetParam();
+  const auto dir = fresh_dir("bad-" + c.name);
+  std::string args = c.args;
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"BAD", source("tests/bad_inputs")},
+                                 {"DATA", source("tests/data/maps")}})
+    for (auto p = args.find(from); p != std::string::npos; p = args.find(from, p + to.size()))
+      args.replace(p, from.size(), to);
+  const auto r = run_cli(args, dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("foresight: ", 0), 0u) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr(c.expected));
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Maps, BadMapInput, ::testing::ValuesIn(kMapCases),
                          [](const auto& info) { return info.param.name; });
 
 TEST(BadOutput, OutIsAFile) {
