@@ -87,14 +87,14 @@ void register_plugins(Registry<WorldGenerator>& worlds, Registry<ObstacleMotion>
              },
              RandomGrid::check);
   worlds.add("movingai_map", "a MovingAI .map file (docs/maps.md), with dynamic obstacles",
-             MapWorld::params("MovingAI .map file, relative to the experiment file"),
+             MapWorld::params("MovingAI .map file"),
              [&motions](const Params& p) {
                const std::string file = p.string("map");
                Grid grid = read_movingai_map(file, MapWorld::connectivity(p));
                return std::make_unique<MapWorld>(std::move(grid), file, p, make_motion(motions, p));
              },
              MapWorld::check);
-  ParamSpecs ros = MapWorld::params("ROS map_server YAML file, relative to the experiment file");
+  ParamSpecs ros = MapWorld::params("ROS map_server YAML file (image next to it)");
   ros.push_back(param::choice("uncertain", "blocked", {"blocked", "free"},
                               "cells between free_thresh and occupied_thresh (or unknown)"));
   worlds.add("ros_map", "a ROS map_server YAML + PGM/PNG map (docs/maps.md), with dynamic obstacles",

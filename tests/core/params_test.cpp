@@ -170,3 +170,31 @@ TEST(Random, BoostDistributionsAreReproducible) {
 }
 
 }  // namespace
+
+namespace {
+
+// A path parameter given in an experiment file is relative to that file's directory.
+TEST(PathParam, RelativeToTheExperimentFile) {
+  Registry<Thing> files{"file"};
+  files.add("f", "reads a file", {param::path("map", "", "a map file")},
+            [](const Params&) { return std::make_unique<Fixed>(0); });
+  const TableLookup l = lookup_in({&files});
+  auto resolved = [&](const std::string& exp, const json& map) {
+    return resolve_plugin("file", json{{"type", "f"}, {"map", map}}, {exp, ""}, l)["map"];
+  };
+  EXPECT_EQ(resolved("experiments/examples/e.json", "../../data/a.map"), "data/a.map");
+  EXPECT_EQ(resolved("/x/y/e.json", "maps/a.map"), "/x/y/maps/a.map");
+  EXPECT_EQ(resolved("/x/y/e.json", "/abs/a.map"), "/abs/a.map");
+  EXPECT_EQ(resolved("e.json", "a.map"), "a.map");
+  EXPECT_EQ(resolved("/x/e.json", ""), "");
+  EXPECT_EQ(resolve_plugin("file", json("f"), {"/x/e.json", ""}, l)["map"], "");
+  try {
+    resolved("e.json", 3);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("e.json: /map: expected a file path (string) for 'map'"));
+  }
+  EXPECT_STREQ(type_name(ParamType::path), "path");
+}
+
+}  // namespace
