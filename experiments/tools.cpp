@@ -38,7 +38,9 @@ std::string fmt(double v, int prec = 6) {
   return buf;
 }
 
-std::string cell_text(Cell c) { return "(" + std::to_string(c.x) + "," + std::to_string(c.y) + ")"; }
+std::string cell_text(Cell c) {
+  return "(" + std::to_string(c.x) + "," + std::to_string(c.y) + ")";
+}
 
 po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
                         const po::positional_options_description& pos) {
@@ -56,7 +58,8 @@ std::vector<std::string> sets_of(const po::variables_map& vm) {
 
 Grid read_map_file(const std::string& file, Connectivity conn) {
   const std::string ext = fs::path(file).extension().string();
-  if (ext == ".yaml" || ext == ".yml") return worlds::read_ros_map(file, worlds::Uncertain::blocked, conn).grid;
+  if (ext == ".yaml" || ext == ".yml")
+    return worlds::read_ros_map(file, worlds::Uncertain::blocked, conn).grid;
   return worlds::read_movingai_map(file, conn);
 }
 
@@ -76,8 +79,8 @@ json planner_spec(const Plugins& plugins, const std::string& name,
   return resolve_plugin("planner", obj, Location{"--planner", ""}, plugins.lookup());
 }
 
-ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file, const json& planner_json,
-                        const std::string& map_override, size_t every) {
+ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file,
+                        const json& planner_json, const std::string& map_override, size_t every) {
   const worlds::Scenario sc = worlds::read_scenario(scen_file);
   ScenReport rep;
   rep.scen = scen_file;
@@ -109,13 +112,13 @@ ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file, co
     rep.seconds += clock.elapsed_ms() / 1000.0;
     ++rep.queries;
     rep.expansions += res.stats.expansions;
-    const bool ok = res.status == planners::PlanStatus::found &&
-                    std::abs(res.cost - q.optimal) <= q.tolerance;
+    const bool ok =
+        res.status == planners::PlanStatus::found && std::abs(res.cost - q.optimal) <= q.tolerance;
     if (!ok) {
       ++rep.mismatches;
       if (rep.first.size() < kMaxListed)
-        rep.first.push_back({q.line, q.start, q.goal, q.optimal, res.cost,
-                             planners::status_name(res.status)});
+        rep.first.push_back(
+            {q.line, q.start, q.goal, q.optimal, res.cost, planners::status_name(res.status)});
     }
   }
   return rep;
@@ -128,7 +131,8 @@ int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
       "start", po::value<std::string>(), "start cell X,Y (x column, y row from the top)")(
       "goal", po::value<std::string>(), "goal cell X,Y")(
       "planner", po::value<std::string>()->default_value("astar"), "a registered planner")(
-      "set", po::value<std::vector<std::string>>()->composing(), "planner parameter key=value (repeatable)")(
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "planner parameter key=value (repeatable)")(
       "connectivity", po::value<int>()->default_value(8), "4 or 8 (diagonals never cut corners)")(
       "json", "machine-readable output");
   const auto vm = parse(args, opts, {});
@@ -146,8 +150,10 @@ int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
   const std::string file = vm["map"].as<std::string>();
   const Grid grid = read_map_file(file, conn == 8 ? Connectivity::eight : Connectivity::four);
   const std::string size = std::to_string(grid.width()) + "x" + std::to_string(grid.height());
-  if (!grid.in_bounds(start)) throw InputError("--start", cell_text(start) + " is outside the " + size + " map");
-  if (!grid.in_bounds(goal)) throw InputError("--goal", cell_text(goal) + " is outside the " + size + " map");
+  if (!grid.in_bounds(start))
+    throw InputError("--start", cell_text(start) + " is outside the " + size + " map");
+  if (!grid.in_bounds(goal))
+    throw InputError("--goal", cell_text(goal) + " is outside the " + size + " map");
 
   auto planner = plugins.planners.make(pj);
   Forecast none;
@@ -195,11 +201,12 @@ int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
 
 int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
   po::options_description opts("foresight scen");
-  opts.add_options()("help,h", "this help")("scen", po::value<std::string>(), "MovingAI .scen file")(
+  opts.add_options()("help,h", "this help")("scen", po::value<std::string>(),
+                                            "MovingAI .scen file")(
       "map", po::value<std::string>(), "the map (default: found next to the scenario file)")(
       "planner", po::value<std::string>()->default_value("astar"), "a registered planner")(
-      "set", po::value<std::vector<std::string>>()->composing(), "planner parameter key=value (repeatable)")(
-      "json", "machine-readable output");
+      "set", po::value<std::vector<std::string>>()->composing(),
+      "planner parameter key=value (repeatable)")("json", "machine-readable output");
   po::positional_options_description pos;
   pos.add("scen", 1);
   const auto vm = parse(args, opts, pos);
@@ -222,12 +229,18 @@ int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
                       {"expected", m.expected},
                       {"cost", m.cost},
                       {"status", m.status}});
-    json out = {{"scen", r.scen},           {"map", r.map},
-                {"width", r.width},         {"height", r.height},
-                {"planner", pj},            {"queries", r.queries},
-                {"mismatches", r.mismatches}, {"expansions", r.expansions},
-                {"time_s", r.seconds},      {"queries_per_s", qps},
-                {"expansions_per_s", eps},  {"first_mismatches", list}};
+    json out = {{"scen", r.scen},
+                {"map", r.map},
+                {"width", r.width},
+                {"height", r.height},
+                {"planner", pj},
+                {"queries", r.queries},
+                {"mismatches", r.mismatches},
+                {"expansions", r.expansions},
+                {"time_s", r.seconds},
+                {"queries_per_s", qps},
+                {"expansions_per_s", eps},
+                {"first_mismatches", list}};
     std::cout << out.dump(2) << "\n";
   } else {
     std::cout << "scen: " << r.scen << "\n"

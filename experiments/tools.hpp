@@ -42,7 +42,7 @@ struct ScenReport {
   long long queries = 0;     // queries run
   long long mismatches = 0;  // not found, or |cost - optimal| > tolerance
   long long expansions = 0;
-  double seconds = 0.0;      // wall clock of all solve() calls
+  double seconds = 0.0;             // wall clock of all solve() calls
   std::vector<ScenMismatch> first;  // the first few mismatches
 };
 

@@ -131,9 +131,12 @@ Grid parse_movingai_map(const std::string& text, const std::string& file, Connec
                          std::string(l.substr(0, 40)) + "'");
   }
   const int map_line = lines.line();
-  if (!type) throw InputError(at_line(file, map_line), "missing header line 'type octile' before 'map'");
-  if (height < 0) throw InputError(at_line(file, map_line), "missing header line 'height H' before 'map'");
-  if (width < 0) throw InputError(at_line(file, map_line), "missing header line 'width W' before 'map'");
+  if (!type)
+    throw InputError(at_line(file, map_line), "missing header line 'type octile' before 'map'");
+  if (height < 0)
+    throw InputError(at_line(file, map_line), "missing header line 'height H' before 'map'");
+  if (width < 0)
+    throw InputError(at_line(file, map_line), "missing header line 'width W' before 'map'");
   if (static_cast<long long>(width) * height > (1ll << 31) - 1)
     throw InputError(at_line(file, map_line), "map of " + std::to_string(width) + "x" +
                                                   std::to_string(height) + " cells is too large");
@@ -142,16 +145,17 @@ Grid parse_movingai_map(const std::string& text, const std::string& file, Connec
   Grid grid(width, height, conn);
   for (int y = 0; y < height; ++y) {
     if (!lines.next(l))
-      throw InputError(at_line(file, lines.line() + 1),
-                       "truncated: the header says height " + std::to_string(height) + ", found " +
-                           std::to_string(y) + " rows");
+      throw InputError(at_line(file, lines.line() + 1), "truncated: the header says height " +
+                                                            std::to_string(height) + ", found " +
+                                                            std::to_string(y) + " rows");
     if (static_cast<int>(l.size()) != width)
       throw InputError(at_line(file, lines.line()),
                        "row " + std::to_string(y) + " has " + std::to_string(l.size()) +
                            " characters, the header says width " + std::to_string(width));
     for (int x = 0; x < width; ++x) {
       const std::uint8_t k = table[static_cast<unsigned char>(l[static_cast<size_t>(x)])];
-      if (k == 1) grid.set_blocked({x, y}, true);
+      if (k == 1)
+        grid.set_blocked({x, y}, true);
       else if (k == 2)
         throw InputError(at_col(file, lines.line(), x + 1),
                          "unknown map character " + shown(l[static_cast<size_t>(x)]) +
@@ -176,7 +180,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   Lines lines(text);
   std::string_view l;
   bool first = true;
-  std::vector<int> decimals;   // printed decimals of each length (-1: exponent form)
+  std::vector<int> decimals;  // printed decimals of each length (-1: exponent form)
   while (lines.next(l)) {
     const auto f = fields(l);
     if (f.empty()) continue;
@@ -192,7 +196,8 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     if (f.size() != 9)
       throw InputError(at_line(file, ln),
                        "expected 9 fields (bucket map width height start_x start_y goal_x goal_y "
-                       "optimal_length), found " + std::to_string(f.size()));
+                       "optimal_length), found " +
+                           std::to_string(f.size()));
     ScenarioQuery q;
     q.line = ln;
     q.map = std::string(f[1]);
@@ -214,10 +219,13 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     char* end = nullptr;
     q.optimal = std::strtod(len.c_str(), &end);
     if (end != len.c_str() + len.size() || !std::isfinite(q.optimal) || q.optimal < 0)
-      throw InputError(at_line(file, ln), "expected a non-negative optimal length, got '" + len + "'");
+      throw InputError(at_line(file, ln),
+                       "expected a non-negative optimal length, got '" + len + "'");
     const auto dot = len.find('.');
-    if (len.find_first_of("eE") != std::string::npos) decimals.push_back(-1);
-    else decimals.push_back(dot == std::string::npos ? 0 : static_cast<int>(len.size() - dot - 1));
+    if (len.find_first_of("eE") != std::string::npos)
+      decimals.push_back(-1);
+    else
+      decimals.push_back(dot == std::string::npos ? 0 : static_cast<int>(len.size() - dot - 1));
     sc.queries.push_back(std::move(q));
   }
   if (sc.queries.empty()) throw InputError(file, "no queries in the scenario file");
@@ -249,8 +257,8 @@ std::string find_scenario_map(const std::string& scen_file, const std::string& m
     if (fs::is_regular_file(c, ec)) return c.string();
     tried += (tried.empty() ? "" : ", ") + c.string();
   }
-  throw InputError(scen_file, "cannot find the map '" + map_field + "' (tried " + tried +
-                                  "); pass --map FILE");
+  throw InputError(
+      scen_file, "cannot find the map '" + map_field + "' (tried " + tried + "); pass --map FILE");
 }
 
 // ---------------------------------------------------------------- images
@@ -286,9 +294,11 @@ struct PgmReader {
     while (pos < data.size() && data[pos] >= '0' && data[pos] <= '9' && v <= hi)
       v = v * 10 + (data[pos++] - '0');
     if (pos == start || v < lo || v > hi ||
-        (pos < data.size() && !std::isspace(static_cast<unsigned char>(data[pos])) && data[pos] != '#'))
+        (pos < data.size() && !std::isspace(static_cast<unsigned char>(data[pos])) &&
+         data[pos] != '#'))
       throw InputError(at_line(file, line), std::string("expected ") + what + " in [" +
-                                                std::to_string(lo) + ", " + std::to_string(hi) + "]");
+                                                std::to_string(lo) + ", " + std::to_string(hi) +
+                                                "]");
     return v;
   }
 };
@@ -303,7 +313,9 @@ GrayImage read_pgm(const std::string& data, const std::string& file) {
   const long long maxval = r.number("maxval", 1, 65535);
   const size_t n = static_cast<size_t>(img.width) * static_cast<size_t>(img.height);
   img.value.resize(n);
-  auto scale = [&](long long v) { return static_cast<float>(255.0 * static_cast<double>(v) / maxval); };
+  auto scale = [&](long long v) {
+    return static_cast<float>(255.0 * static_cast<double>(v) / maxval);
+  };
   if (binary) {
     if (r.pos >= data.size()) throw InputError(at_line(file, r.line), "truncated: no pixel data");
     if (data[r.pos] == '\n') ++r.line;
@@ -404,8 +416,9 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
   } catch (const YAML::ParserException& e) {
     throw InputError(yaml_where(yaml_file, e.mark), "malformed YAML: " + e.msg);
   }
-  if (!doc.IsMap()) throw InputError(at_line(yaml_file, 1), "expected a mapping of map_server keys");
-  const std::vector<std::string> known = {"image", "resolution", "origin", "negate",
+  if (!doc.IsMap())
+    throw InputError(at_line(yaml_file, 1), "expected a mapping of map_server keys");
+  const std::vector<std::string> known = {"image",           "resolution",  "origin", "negate",
                                           "occupied_thresh", "free_thresh", "mode"};
   RosMap m;
   std::string image;
@@ -424,7 +437,8 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
     } else if (key == "resolution") {
       m.resolution = yaml_number(v, key, yaml_file);
       if (m.resolution <= 0)
-        throw InputError(yaml_where(yaml_file, v.Mark()), "'resolution' must be positive (metres per cell)");
+        throw InputError(yaml_where(yaml_file, v.Mark()),
+                         "'resolution' must be positive (metres per cell)");
       has[1] = true;
     } else if (key == "origin") {
       if (!v.IsSequence() || v.size() != 3)
@@ -435,17 +449,21 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
       has[2] = true;
     } else if (key == "negate") {
       bool b = false;
-      if (v.IsScalar() && (v.Scalar() == "0" || v.Scalar() == "1")) b = v.Scalar() == "1";
+      if (v.IsScalar() && (v.Scalar() == "0" || v.Scalar() == "1"))
+        b = v.Scalar() == "1";
       else if (!YAML::convert<bool>::decode(v, b))
         throw InputError(yaml_where(yaml_file, v.Mark()), "expected 'negate' as 0 or 1");
       m.negate = b;
     } else if (key == "occupied_thresh" || key == "free_thresh") {
       const double t = yaml_number(v, key, yaml_file);
-      if (t < 0 || t > 1) throw InputError(yaml_where(yaml_file, v.Mark()), "'" + key + "' must be in [0, 1]");
+      if (t < 0 || t > 1)
+        throw InputError(yaml_where(yaml_file, v.Mark()), "'" + key + "' must be in [0, 1]");
       (key == "free_thresh" ? m.free_thresh : m.occupied_thresh) = t;
     } else if (key == "mode") {
-      if (!v.IsScalar() || (v.Scalar() != "trinary" && v.Scalar() != "scale" && v.Scalar() != "raw"))
-        throw InputError(yaml_where(yaml_file, v.Mark()), "expected 'mode' as trinary, scale or raw");
+      if (!v.IsScalar() ||
+          (v.Scalar() != "trinary" && v.Scalar() != "scale" && v.Scalar() != "raw"))
+        throw InputError(yaml_where(yaml_file, v.Mark()),
+                         "expected 'mode' as trinary, scale or raw");
       m.mode = v.Scalar();
     } else {
       const std::string hint = nearest(key, known);
@@ -461,9 +479,8 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
   if (m.free_thresh > m.occupied_thresh)
     throw InputError(yaml_file, "free_thresh is above occupied_thresh");
 
-  const fs::path img_path = fs::path(image).is_absolute()
-                                ? fs::path(image)
-                                : fs::path(yaml_file).parent_path() / image;
+  const fs::path img_path =
+      fs::path(image).is_absolute() ? fs::path(image) : fs::path(yaml_file).parent_path() / image;
   m.image = img_path.lexically_normal().string();
   std::error_code ec;
   if (!fs::is_regular_file(m.image, ec))
@@ -474,7 +491,8 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
   const bool raw = m.mode == "raw";
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) {
-      double c = img.value[static_cast<size_t>(y) * static_cast<size_t>(img.width) + static_cast<size_t>(x)];
+      double c = img.value[static_cast<size_t>(y) * static_cast<size_t>(img.width) +
+                           static_cast<size_t>(x)];
       if (m.negate) c = 255.0 - c;
       double p;
       bool unknown = false;
@@ -486,8 +504,10 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
         p = (255.0 - c) / 255.0;
       }
       bool blocked;
-      if (!unknown && p > m.occupied_thresh) blocked = true;
-      else if (!unknown && p < m.free_thresh) blocked = false;
+      if (!unknown && p > m.occupied_thresh)
+        blocked = true;
+      else if (!unknown && p < m.free_thresh)
+        blocked = false;
       else {
         ++m.uncertain_cells;
         blocked = uncertain == Uncertain::blocked;

@@ -78,8 +78,8 @@ enum class Uncertain { blocked, free };
 /// A ROS map_server map: its YAML fields and the grid.
 struct RosMap {
   Grid grid;
-  std::string image;  // resolved path of the image
-  double resolution = 0.05;  // metres per cell
+  std::string image;                                        // resolved path of the image
+  double resolution = 0.05;                                 // metres per cell
   double origin_x = 0.0, origin_y = 0.0, origin_yaw = 0.0;  // pose of the lower-left pixel
   bool negate = false;
   double occupied_thresh = 0.65, free_thresh = 0.196;

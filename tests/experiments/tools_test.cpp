@@ -35,8 +35,9 @@ const Plugins& plugins() {
 
 TEST(Plan, JsonGivesCostPathAndStatistics) {
   const auto dir = fresh_dir("plan-json");
-  const auto r = run_cli("plan --map '" + source("tests/data/maps/tiny_crlf.map") +
-                             "' --start 1,0 --goal 3,0 --json", dir);
+  const auto r = run_cli(
+      "plan --map '" + source("tests/data/maps/tiny_crlf.map") + "' --start 1,0 --goal 3,0 --json",
+      dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["status"], "found");
@@ -52,14 +53,15 @@ TEST(Plan, JsonGivesCostPathAndStatistics) {
 TEST(Plan, TextOutputAndNoPathIsAResult) {
   const auto dir = fresh_dir("plan-text");
   auto r = run_cli("plan --map '" + source("tests/data/maps/tiny.map") +
-                       "' --start 0,0 --goal 4,3 --connectivity 4", dir);
+                       "' --start 0,0 --goal 4,3 --connectivity 4",
+                   dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("status: found\n"));
   EXPECT_THAT(r.out, HasSubstr("cost: 7\n"));  // 4-connected: 4 + 3 moves
   EXPECT_THAT(r.out, HasSubstr("path (8 cells): (0,0) "));
   // On the ROS map (PNG) cells (1, 0) and (2, 0) are walled in.
-  r = run_cli("plan --map '" + source("tests/data/maps/tiny_png.yaml") +
-                  "' --start 1,0 --goal 0,2", dir);
+  r = run_cli("plan --map '" + source("tests/data/maps/tiny_png.yaml") + "' --start 1,0 --goal 0,2",
+              dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("status: no_path\n"));
 }
@@ -77,7 +79,8 @@ TEST(Scen, AMismatchExitsOne) {
   // Line 3 says 6.42 where the optimum is 5 + sqrt 2 = 6.4142: off by more than 0.005.
   const auto dir = fresh_dir("scen-wrong");
   const auto r = run_cli("scen '" + source("tests/data/maps/wrong.scen") + "' --map '" +
-                             source("tests/data/maps/tiny.map") + "' --json", dir);
+                             source("tests/data/maps/tiny.map") + "' --json",
+                         dir);
   EXPECT_EQ(r.status, 1) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["queries"], 3);

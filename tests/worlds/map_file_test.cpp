@@ -235,7 +235,8 @@ TEST(MapWorld, MovingAiMapWithMovingObstacles) {
   // The same stream gives the same world (obstacles placed as random_grid places them).
   Rng again = make_rng(5);
   const World w2 = gen->generate(again);
-  for (size_t i = 0; i < w.obstacles().size(); ++i) EXPECT_EQ(w.obstacles()[i].p, w2.obstacles()[i].p);
+  for (size_t i = 0; i < w.obstacles().size(); ++i)
+    EXPECT_EQ(w.obstacles()[i].p, w2.obstacles()[i].p);
 }
 
 TEST(MapWorld, RosMapWorld) {
@@ -259,10 +260,16 @@ TEST(MapWorld, RelativeMapPathIsRelativeToTheExperimentFile) {
 TEST(MapWorld, BadStartGoalOrMissingFields) {
   WorldPlugins plugins;
   const std::string tiny = data("tests/data/maps/tiny.map");
-  expect_input_error([&] { plugins.world(map_world(tiny, {2, 0}, {4, 3}, 0)); },
-                     "start [2, 0] is a blocked cell");
-  expect_input_error([&] { plugins.world(map_world(tiny, {0, 0}, {5, 3}, 0)); },
-                     "goal [5, 3] is outside the 5x4 map");
+  expect_input_error(
+      [&] {
+        plugins.world(map_world(tiny, {2, 0}, {4, 3}, 0));
+      },
+      "start [2, 0] is a blocked cell");
+  expect_input_error(
+      [&] {
+        plugins.world(map_world(tiny, {0, 0}, {5, 3}, 0));
+      },
+      "goal [5, 3] is outside the 5x4 map");
   // In the PNG map, (1, 0) and (2, 0) are walled in.
   json walled = map_world(data("tests/data/maps/tiny_png.yaml"), {1, 0}, {0, 2}, 0);
   walled["type"] = "ros_map";
