@@ -91,6 +91,10 @@ ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file,
   rep.width = grid.width();
   rep.height = grid.height();
   for (const auto& q : sc.queries) {
+    if (q.map != sc.queries.front().map)
+      throw InputError(scen_file + ":" + std::to_string(q.line),
+                       "the query names the map '" + q.map + "', the first query '" +
+                           sc.queries.front().map + "'");
     if (q.width != grid.width() || q.height != grid.height())
       throw InputError(scen_file + ":" + std::to_string(q.line),
                        "the query's map is " + std::to_string(q.width) + "x" +

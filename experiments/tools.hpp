@@ -48,7 +48,8 @@ struct ScenReport {
 
 /// Runs the queries of a scenario (every `every`-th one, starting with the
 /// first) with `planner` (a resolved planner object). `map` overrides the
-/// map found next to the scenario. Throws InputError for bad files.
+/// map found next to the scenario. Throws InputError for bad files, and
+/// for a query naming another map than the first or sized unlike the map.
 ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file, const json& planner,
                         const std::string& map = {}, size_t every = 1);
 

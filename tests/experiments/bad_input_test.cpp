@@ -122,6 +122,8 @@ const std::vector<BadCase> kMapCases = {
     {"scen_no_map", "scen DATA/tiny.map.scen --map BAD/none.map", "none.map: cannot read"},
     {"scen_map_not_movingai", "scen DATA/tiny.map.scen --map DATA/tiny.pgm",
      "tiny.pgm:1: expected a header line"},
+    {"scen_mixed_maps", "scen BAD/mixed_maps.scen --map DATA/tiny.map",
+     "mixed_maps.scen:3: the query names the map 'other.map', the first query 'tiny.map'"},
     {"scen_map_size", "scen DATA/tiny.map.scen --map DATA/../../../data/movingai/arena.map",
      "tiny.map.scen:2: the query's map is 5x4"},
 };
