@@ -20,6 +20,7 @@
 #include "experiments/track.hpp"
 #include "experiments/pedestrians.hpp"
 #include "experiments/tracking.hpp"
+#include "experiments/tools.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -35,6 +36,8 @@ const char* kUsage =
     "  list [--json | --markdown]\n"
     "  track --estimator NAME --measurements FILE.csv [--set k=v]... [--predict K] [--dt S]\n"
     "        [--sensor X,Y]\n"
+    "  plan --map FILE --start X,Y --goal X,Y [--planner NAME] [--set k=v]... [--json]\n"
+    "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 struct Usage : std::runtime_error {
@@ -286,6 +289,8 @@ int main(int argc, char** argv) {
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "list") return cmd_list(args, plugins);
     if (cmd == "track") return cmd_track(args, plugins);
+    if (cmd == "plan") return cmd_plan(args, plugins);
+    if (cmd == "scen") return cmd_scen(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;

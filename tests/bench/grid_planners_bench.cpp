@@ -27,7 +27,6 @@
 #include <boost/random/bernoulli_distribution.hpp>
 
 #include "core/random.hpp"
-#include "estimators/ukf.hpp"
 #include "experiments/plugins.hpp"
 #include "planners/astar.hpp"
 #include "planners/dstar_lite.hpp"
@@ -136,7 +135,9 @@ std::vector<RiskMap> timed_maps(int horizon) {
   static std::optional<worlds::World> world;  // the maps point at its grid
   world.emplace(plugins.worlds.make(w)->generate(world_rng));
   auto sensor = plugins.sensors.make(sj);
-  estimators::UkfBank ukf{estimators::UkfSettings{}};
+  const auto ukf_ptr =
+      plugins.estimators.make(resolve_plugin("estimator", "ukf", Location{}, plugins.lookup()));
+  estimators::Estimator& ukf = *ukf_ptr;
   const int n = static_cast<int>(world->obstacles().size());
   ukf.reset({kSize, kSize, n, 1.0, 0.3});
   std::vector<Measurement> z;
