@@ -24,6 +24,9 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+# OMPL 1.5 (libompl-dev) sets OMPL_INCLUDE_DIRS / OMPL_LIBRARIES; FCL 0.7 (libfcl-dev) the target fcl.
+find_package(ompl REQUIRED)
+find_package(fcl REQUIRED)
 
 # Warnings for every target of ours.
 add_library(foresight_warnings INTERFACE)

@@ -31,6 +31,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   auto estimator = plugins.estimators.make(ms.estimator);
   auto risk = plugins.risks.make(ms.risk);
   auto planner = plugins.planners.make(ms.planner);
+  planner->seed(derive_seed(spec.seed, ucfg, utrial, "planner"));
   auto policy = plugins.policies.make(ms.replan);
 
   std::optional<worlds::World> maybe_world;

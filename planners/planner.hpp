@@ -9,6 +9,7 @@
 // settings.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,9 @@ class Planner {
   virtual void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
                      PlanResult& out) = 0;
   virtual void clear() {}
+  /// Seeds a randomised planner (trial.cpp derives it from the trial's seed,
+  /// stream "planner"); deterministic planners ignore it.
+  virtual void seed(std::uint64_t /*s*/) {}
 };
 
 /// When to call the planner again (registry kind "replan").

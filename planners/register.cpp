@@ -1,4 +1,5 @@
 #include "planners/astar.hpp"
+#include "planners/ompl_planner.hpp"
 #include "planners/replan.hpp"
 #include "planners/risk_models.hpp"
 
@@ -19,6 +20,12 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                       Registry<ReplanPolicy>& policies) {
   planners.add("astar", "A* with Manhattan/octile heuristic, ties to larger g (paper 2.1)", {},
                [](const Params&) { return std::make_unique<AStar>(); });
+  planners.add("ompl",
+               "OMPL sampling planner (RRT, RRTstar, RRTConnect, PRM) in the plane, FCL discs for "
+               "predicted obstacles, executed as grid moves",
+               ompl_params(),
+               [](const Params& p) { return std::make_unique<OmplPlanner>(OmplSettings::from(p)); },
+               check_ompl_params);
 
   risks.add("snapshot", "current estimated cells are blocked (the classic A* baseline)", {},
             [](const Params&) { return std::make_unique<SnapshotRisk>(); });
