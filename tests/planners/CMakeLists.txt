@@ -1,1 +1,2 @@
 foresight_add_test(test_planners astar_test.cpp risk_test.cpp contract_test.cpp LIBS foresight::planners)
+foresight_add_test(test_ompl ompl_test.cpp LIBS foresight::planners)

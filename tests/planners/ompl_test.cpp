@@ -1,0 +1,323 @@
+// The `ompl` planner: success on open maps, validity of every returned step
+// against the static grid and the predicted discs, reproducibility, and the
+// validation of OMPL names. Work is bounded by iterations, never by time.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include <boost/random/bernoulli_distribution.hpp>
+#include <boost/random/uniform_int_distribution.hpp>
+
+#include "core/error.hpp"
+#include "core/random.hpp"
+#include "planners/ompl_planner.hpp"
+#include "tables.hpp"
+
+using namespace foresight;
+using namespace foresight::planners;
+
+namespace {
+
+const foresight::testing::PlannerTables& tables() {
+  static foresight::testing::PlannerTables t;
+  return t;
+}
+
+std::unique_ptr<Planner> make(json j) {
+  j["type"] = "ompl";
+  return tables().planners.make(resolve_plugin("planner", j, {"t", ""}, tables().lookup()));
+}
+
+/// Radius of the disc the planner builds for N(m, C) with the default settings.
+double disc_radius(const Mat2& c, double gate = 0.95, double obstacle = 0.5) {
+  const double a = c(0, 0), b = c(0, 1), d = c(1, 1);
+  const double lambda = 0.5 * (a + d) + std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+  return obstacle + std::sqrt(chi2_2dof(gate) * lambda);
+}
+
+/// Every step: inside the grid, free, a 4- or 8-neighbour (as the grid says)
+/// of the previous one without cutting a corner, one tick later; cost adds up.
+void expect_executable(const Grid& g, const PlanRequest& req, const PlanResult& r) {
+  ASSERT_FALSE(r.path.empty());
+  EXPECT_EQ(r.path.front().cell, req.start);
+  EXPECT_EQ(r.path.front().tick, req.t0);
+  EXPECT_EQ(r.path.back().cell, req.goal);
+  double cost = 0.0;
+  for (size_t i = 1; i < r.path.size(); ++i) {
+    const Cell a = r.path[i - 1].cell, b = r.path[i].cell;
+    ASSERT_TRUE(g.free(b)) << "step " << i << " at (" << b.x << ", " << b.y << ")";
+    EXPECT_EQ(r.path[i].tick, r.path[i - 1].tick + 1);
+    const int dx = std::abs(b.x - a.x), dy = std::abs(b.y - a.y);
+    ASSERT_LE(dx, 1);
+    ASSERT_LE(dy, 1);
+    ASSERT_EQ(dx + dy > 0, true) << "a wait at step " << i;
+    if (dx + dy == 2) {
+      ASSERT_EQ(g.connectivity(), Connectivity::eight);
+      EXPECT_TRUE(g.free({b.x, a.y}) && g.free({a.x, b.y})) << "cuts a corner at step " << i;
+    }
+    cost += move_cost(a, b);
+  }
+  EXPECT_NEAR(r.cost, cost, 1e-9);
+}
+
+Grid open_map(Rng& rng, int w, int h, double density, Connectivity conn, Cell s, Cell t) {
+  Grid g(w, h, conn);
+  boost::random::bernoulli_distribution<double> b(density);
+  for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), b(rng));
+  g.set_blocked(s, false);
+  g.set_blocked(t, false);
+  return g;
+}
+
+/// Iteration budgets: RRTstar spends its whole budget optimising, and its
+/// iterations (rewiring) cost far more than the others'.
+long long budget(const std::string& algorithm, long long others, long long star = 600) {
+  return algorithm == "RRTstar" ? star : others;
+}
+
+class OmplAlgorithms : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(OmplAlgorithms, ReachesTheGoalOnOpenMaps) {
+  const long long iters = budget(GetParam(), 20000, 1500);
+  auto planner = make({{"algorithm", GetParam()}, {"max_iterations", iters}});
+  planner->seed(42);
+  Rng rng(5);
+  RiskMap risk;
+  PlanResult r;
+  int runs = 0, found = 0;
+  for (int k = 0; k < 40; ++k) {
+    const Cell s{1, 1}, t{38, 28};
+    const Grid g = open_map(rng, 40, 30, 0.1, k % 2 ? Connectivity::eight : Connectivity::four, s, t);
+    risk.reset(g, 1);
+    const PlanRequest req{s, t, k};
+    planner->solve(req, risk, {}, r);
+    if (r.status == PlanStatus::no_path) continue;  // walled in by the random cells: not open
+    ++runs;
+    if (r.status != PlanStatus::found) {
+      EXPECT_EQ(r.status, PlanStatus::limit_reached);
+      EXPECT_TRUE(r.path.empty());
+      continue;
+    }
+    ++found;
+    expect_executable(g, req, r);
+    EXPECT_GT(r.stats.expansions, 0);
+    EXPECT_LE(r.stats.expansions, iters);
+  }
+  ASSERT_GE(runs, 30);
+  EXPECT_GE(found, 0.95 * runs) << found << " of " << runs;
+}
+
+TEST_P(OmplAlgorithms, NeverEntersAPredictedDisc) {
+  auto planner = make({{"algorithm", GetParam()}, {"max_iterations", budget(GetParam(), 20000)}});
+  planner->seed(3);
+  Rng rng(17);
+  boost::random::uniform_int_distribution<int> ux(3, 36), uy(0, 29);
+  RiskMap risk;
+  Forecast f;
+  PlanResult r;
+  int found = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Cell s{0, 15}, t{39, 15};
+    const Grid g = open_map(rng, 40, 30, 0.05, k % 2 ? Connectivity::eight : Connectivity::four, s, t);
+    // 12 obstacles, each predicted over 3 ticks with a growing covariance.
+    f.reset(0, 12, 2);
+    for (int i = 0; i < 12; ++i) {
+      const Vec2 p(ux(rng), uy(rng));
+      for (int j = 0; j <= 2; ++j) {
+        f.mean(j, i) = p + Vec2(0.7 * j, 0.0);
+        f.cov(j, i) = Mat2::Identity() * (0.05 + 0.1 * j);
+      }
+    }
+    f.set_valid(11, false);  // untracked: blocks nothing
+    risk.reset(g, 1, &f);
+    const PlanRequest req{s, t, 0};
+    planner->solve(req, risk, {}, r);
+    if (r.status != PlanStatus::found) continue;
+    ++found;
+    expect_executable(g, req, r);
+    for (size_t n = 1; n < r.path.size(); ++n) {
+      const Vec2 c(r.path[n].cell.x, r.path[n].cell.y);
+      for (int i = 0; i < 11; ++i)
+        for (int j = 0; j <= 2; ++j)
+          ASSERT_GT((c - f.mean(j, i)).norm(), disc_radius(f.cov(j, i)))
+              << "step " << n << " inside disc of obstacle " << i << " tick " << j;
+    }
+  }
+  EXPECT_GE(found, 15);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, OmplAlgorithms,
+                         ::testing::Values("RRT", "RRTstar", "RRTConnect", "PRM"));
+
+TEST(Ompl, AGoalInsideADiscIsNoPath) {
+  auto planner = make({});
+  Grid g(20, 20);
+  Forecast f;
+  f.reset(0, 1, 0);
+  f.mean(0, 0) = Vec2(15.2, 15.0);
+  f.cov(0, 0) = Mat2::Identity() * 0.1;
+  RiskMap risk;
+  risk.reset(g, 1, &f);
+  PlanResult r;
+  planner->solve({{0, 0}, {15, 15}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::no_path);
+  EXPECT_TRUE(r.path.empty());
+}
+
+TEST(Ompl, DiagonalSqueezeIsNoPath) {
+  // Two blocked cells touching at a corner close the way, for 4 and 8 neighbours.
+  auto planner = make({});
+  for (auto conn : {Connectivity::four, Connectivity::eight}) {
+    Grid g(2, 2, conn);
+    g.set_blocked({1, 0}, true);
+    g.set_blocked({0, 1}, true);
+    RiskMap risk;
+    risk.reset(g, 1);
+    PlanResult r;
+    planner->solve({{0, 0}, {1, 1}, 0}, risk, {}, r);
+    EXPECT_EQ(r.status, PlanStatus::no_path);
+  }
+}
+
+TEST(Ompl, EightConnectedPathsUseDiagonals) {
+  auto planner = make({{"algorithm", "RRTConnect"}});
+  planner->seed(1);
+  Grid g(30, 30, Connectivity::eight);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  const PlanRequest req{{0, 0}, {29, 29}, 0};
+  planner->solve(req, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  expect_executable(g, req, r);
+  // The simplified continuous path on an empty map is the straight diagonal.
+  EXPECT_NEAR(r.cost, 29 * kSqrt2, 1e-9);
+}
+
+struct Problem {
+  Grid grid;
+  PlanRequest req;
+};
+
+std::vector<Problem> problems() {
+  std::vector<Problem> out;
+  Rng rng(99);
+  for (int k = 0; k < 8; ++k)
+    out.push_back({open_map(rng, 40, 30, 0.15, Connectivity::four, {0, 0}, {39, 29}), {{0, 0}, {39, 29}, k}});
+  return out;
+}
+
+std::vector<std::vector<Cell>> solve_all(const std::string& algorithm, std::uint64_t seed) {
+  auto planner =
+      make({{"algorithm", algorithm}, {"max_iterations", budget(algorithm, 3000)}, {"simplify", false}});
+  planner->seed(seed);
+  std::vector<std::vector<Cell>> paths;
+  RiskMap risk;
+  PlanResult r;
+  for (const auto& p : problems()) {
+    risk.reset(p.grid, 1);
+    planner->solve(p.req, risk, {}, r);
+    std::vector<Cell> cells;
+    for (const auto& s : r.path) cells.push_back(s.cell);
+    cells.push_back({static_cast<int>(r.status), -1});
+    paths.push_back(cells);
+  }
+  return paths;
+}
+
+class OmplSeeded : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(OmplSeeded, SameSeedSamePathsAcrossInstancesAndThreads) {
+  const auto a = solve_all(GetParam(), 7);
+  EXPECT_EQ(a, solve_all(GetParam(), 7));
+  // Two planners solving at once in two threads answer as one alone.
+  std::vector<std::vector<Cell>> b, c;
+  std::thread t1([&] { b = solve_all(GetParam(), 7); });
+  std::thread t2([&] { c = solve_all(GetParam(), 8); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(c, solve_all(GetParam(), 8));
+  EXPECT_NE(a, c) << "another seed should give other paths";
+}
+
+TEST_P(OmplSeeded, ARepeatedCallRepeatsItsAnswer) {
+  auto planner =
+      make({{"algorithm", GetParam()}, {"max_iterations", budget(GetParam(), 3000, 1500)}, {"simplify", false}});
+  planner->seed(5);
+  const auto p = problems()[2];
+  RiskMap risk;
+  risk.reset(p.grid, 1);
+  PlanResult r1, r2;
+  planner->solve(p.req, risk, {}, r1);
+  planner->solve(p.req, risk, {}, r2);
+  ASSERT_EQ(r1.status, PlanStatus::found);
+  ASSERT_EQ(r1.path.size(), r2.path.size());
+  for (size_t i = 0; i < r1.path.size(); ++i) EXPECT_EQ(r1.path[i].cell, r2.path[i].cell);
+  EXPECT_EQ(r1.stats.expansions, r2.stats.expansions);
+}
+
+// PRM is not reproducible (timed roadmap phases, a solution thread): not listed.
+INSTANTIATE_TEST_SUITE_P(Reproducible, OmplSeeded, ::testing::Values("RRT", "RRTstar", "RRTConnect"));
+
+TEST(Ompl, IterationLimitsAreRespected) {
+  auto planner = make({{"algorithm", "RRT"}, {"max_iterations", 50}});
+  Grid g(60, 60);
+  for (int y = 0; y < 59; ++y) g.set_blocked({30, y}, true);
+  RiskMap risk;
+  risk.reset(g, 1);
+  PlanResult r;
+  planner->solve({{0, 0}, {59, 0}, 0}, risk, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::limit_reached);
+  EXPECT_LE(r.stats.expansions, 50);
+  planner->solve({{0, 0}, {59, 0}, 0}, risk, {.max_expansions = 10}, r);  // the smaller bound wins
+  EXPECT_EQ(r.status, PlanStatus::limit_reached);
+  EXPECT_LE(r.stats.expansions, 10);
+}
+
+TEST(Ompl, CapabilitiesSayContinuous) {
+  EXPECT_TRUE(make({})->capabilities().continuous);
+  EXPECT_FALSE(make({})->capabilities().timed);
+  EXPECT_TRUE(make({{"algorithm", "RRTstar"}})->capabilities().anytime);
+}
+
+std::string validation_error(const json& j) {
+  try {
+    (void)resolve_plugin("planner", j, {"exp.json", "/methods/0/planner"}, tables().lookup());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(OmplValidation, NamesTheParameterAndThePointer) {
+  EXPECT_EQ(validation_error({{"type", "ompl"}, {"algorithm", "RRTConnect"}, {"params", "range=3"}}), "");
+  EXPECT_EQ(validation_error({{"type", "ompl"}, {"algorithm", "RRTstar"},
+                              {"params", " range = 4 , goal_bias=0.1,rewire_factor=1.2"}}),
+            "");
+  EXPECT_EQ(validation_error({{"type", "ompl"}, {"algorithm", "PRM"}, {"params", "max_nearest_neighbors=8"}}), "");
+  const std::string unknown =
+      validation_error({{"type", "ompl"}, {"algorithm", "RRTConnect"}, {"params", "goal_bias=0.1"}});
+  EXPECT_NE(unknown.find("exp.json: /methods/0/planner/params: unknown OMPL parameter 'goal_bias' of RRTConnect"),
+            std::string::npos)
+      << unknown;
+  EXPECT_NE(validation_error({{"type", "ompl"}, {"params", "range"}}).find("is not name=value"), std::string::npos);
+  EXPECT_NE(validation_error({{"type", "ompl"}, {"params", "range=1,,goal_bias=1"}}).find("empty entry"),
+            std::string::npos);
+  EXPECT_NE(validation_error({{"type", "ompl"}, {"algorithm", "RRT"}, {"params", "goal_bias=lots"}})
+                .find("OMPL refuses goal_bias = \"lots\" for RRT"),
+            std::string::npos);
+  EXPECT_NE(validation_error({{"type", "ompl"}, {"algorithm", "BIT"}}).find("/methods/0/planner/algorithm"),
+            std::string::npos);
+}
+
+TEST(OmplValidation, ParsesNameValueLists) {
+  const auto l = parse_ompl_params(" range=5 ,goal_bias = 0.05,", {});
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0], (std::pair<std::string, std::string>{"range", "5"}));
+  EXPECT_EQ(l[1], (std::pair<std::string, std::string>{"goal_bias", "0.05"}));
+  EXPECT_TRUE(parse_ompl_params("", {}).empty());
+}
+
+}  // namespace
