@@ -103,6 +103,9 @@ struct OmplSettings {
   double robot_radius = 0.0;
   double max_radius = 10.0;
   bool log = false;
+  bool timed = false;         // plan in (x, y, t)
+  double speed = 1.0;         // timed: cells per tick, L1
+  long long time_window = 0;  // timed: ticks after t0; 0 = 2 (W + H) / speed
   static OmplSettings from(const Params& p);
 };
 
@@ -110,7 +113,7 @@ struct OmplSettings {
 const std::vector<std::string>& ompl_algorithms();
 /// The declarations of the `ompl` plugin.
 ParamSpecs ompl_params();
-/// ParamCheck of the `ompl` plugin: the OMPL parameter names and values.
+/// ParamCheck of the `ompl` plugin: the OMPL parameter names and values; PRM is not timed.
 void check_ompl_params(const json& resolved, const Location& at);
 /// Parses "name=value,name=value" (spaces around tokens ignored); throws InputError at `at`.
 OmplParamList parse_ompl_params(const std::string& text, const Location& at);

@@ -21,8 +21,8 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
   planners.add("astar", "A* with Manhattan/octile heuristic, ties to larger g (paper 2.1)", {},
                [](const Params&) { return std::make_unique<AStar>(); });
   planners.add("ompl",
-               "OMPL sampling planner (RRT, RRTstar, RRTConnect, PRM) in the plane, FCL discs for "
-               "predicted obstacles, executed as grid moves",
+               "OMPL sampling planner (RRT, RRTstar, RRTConnect, PRM) in the plane or, timed, in "
+               "(x, y, t); FCL discs for predicted obstacles; executed as grid moves",
                ompl_params(),
                [](const Params& p) { return std::make_unique<OmplPlanner>(OmplSettings::from(p)); },
                check_ompl_params);

@@ -321,3 +321,124 @@ TEST(OmplValidation, ParsesNameValueLists) {
 }
 
 }  // namespace
+
+namespace {
+
+// --- The time-aware variant ("timed": true) ---------------------------------------
+
+// RRT with a strong goal bias: in (x, y, t) RRTConnect rarely joins its two
+// trees (the nearest node of the other tree is often earlier in time), so
+// it is the weaker choice here (measured: 32 of 40 on the moving-obstacle
+// maps below against 37 of 40 for this setting, both at 20000 iterations).
+const json kTimedRrt = {{"timed", true}, {"algorithm", "RRT"}, {"params", "goal_bias=0.3"}};
+
+/// Every step of a timed plan: one tick apart, a wait or a 4-neighbour move,
+/// free, outside every disc of its tick (the last tick beyond the horizon),
+/// and not swapping with a predicted obstacle (outside the discs of the tick before).
+void expect_timed_clear(const Grid& g, const Forecast& f, const PlanRequest& req, const PlanResult& r) {
+  ASSERT_FALSE(r.path.empty());
+  EXPECT_EQ(r.path.front().cell, req.start);
+  EXPECT_EQ(r.path.back().cell, req.goal);
+  double cost = 0.0;
+  auto inside = [&](Cell c, int k) {
+    k = std::min(k, f.horizon());
+    for (int i = 0; i < f.count(); ++i)
+      if (f.valid(i) && (Vec2(c.x, c.y) - f.mean(k, i)).norm() <= disc_radius(f.cov(k, i))) return true;
+    return false;
+  };
+  for (size_t j = 1; j < r.path.size(); ++j) {
+    const Cell a = r.path[j - 1].cell, b = r.path[j].cell;
+    ASSERT_EQ(r.path[j].tick, r.path[j - 1].tick + 1);
+    ASSERT_LE(std::abs(b.x - a.x) + std::abs(b.y - a.y), 1) << "step " << j;
+    ASSERT_TRUE(g.free(b));
+    const int k = r.path[j].tick - req.t0;
+    EXPECT_FALSE(inside(b, k)) << "step " << j << " (" << b.x << ", " << b.y << ") tick " << k;
+    if (!(a == b)) {
+      EXPECT_FALSE(inside(b, k - 1)) << "swap at step " << j;
+      cost += 1.0;
+    }
+  }
+  EXPECT_NEAR(r.cost, cost, 1e-9);
+}
+
+TEST(OmplTimed, AvoidsAnObstacleCrossingItsWay) {
+  // The robot goes from (0, 5) to (24, 5); an obstacle comes down column 12
+  // and stands on the row the robot needs at ticks 12-13. The untimed planner
+  // sees the whole sweep as a wall across the map; the timed one goes round
+  // the obstacle in time (waits, or passes before or after it).
+  Grid g(25, 11);
+  Forecast f;
+  f.reset(0, 1, 30);
+  for (int k = 0; k <= 30; ++k) {
+    f.mean(k, 0) = Vec2(12.0, -1.0 + 0.5 * k);
+    f.cov(k, 0) = Mat2::Identity() * 0.02;
+  }
+  RiskMap risk;
+  risk.reset(g, 1, &f);
+  const PlanRequest req{{0, 5}, {24, 5}, 3};
+  int found = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    auto planner = make(kTimedRrt);
+    planner->seed(seed);
+    PlanResult r;
+    planner->solve(req, risk, {}, r);
+    if (r.status != PlanStatus::found) continue;
+    ++found;
+    expect_timed_clear(g, f, req, r);
+  }
+  EXPECT_GE(found, 9);
+}
+
+TEST(OmplTimed, ReachesTheGoalAmongMovingObstacles) {
+  Rng rng(23);
+  boost::random::uniform_int_distribution<int> ux(4, 25), uy(0, 19), dir(0, 3);
+  RiskMap risk;
+  Forecast f;
+  PlanResult r;
+  auto planner = make(kTimedRrt);
+  planner->seed(9);
+  int found = 0;
+  const int runs = 40;
+  for (int n = 0; n < runs; ++n) {
+    Grid g(30, 20);
+    f.reset(0, 6, 20);
+    // Obstacles whose discs never cover the start or the goal (the last
+    // forecast holds beyond the horizon: a goal covered then is unreachable).
+    for (int i = 0; i < 6;) {
+      const Vec2 p(ux(rng), uy(rng));
+      const int d = dir(rng);
+      const Vec2 v = d == 0 ? Vec2(0.5, 0) : d == 1 ? Vec2(-0.5, 0) : d == 2 ? Vec2(0, 0.5) : Vec2(0, -0.5);
+      bool clear = true;
+      for (int k = 0; k <= 20; ++k) {
+        f.mean(k, i) = p + k * v;
+        f.cov(k, i) = Mat2::Identity() * (0.02 + 0.01 * k);
+        for (const Vec2& end : {Vec2(0, 10), Vec2(29, 10)})
+          clear = clear && (end - f.mean(k, i)).norm() > disc_radius(f.cov(k, i)) + 1.5;
+      }
+      i += clear;
+    }
+    risk.reset(g, 1, &f);
+    const PlanRequest req{{0, 10}, {29, 10}, n};
+    planner->solve(req, risk, {}, r);
+    if (r.status != PlanStatus::found) {
+      EXPECT_EQ(r.status, PlanStatus::limit_reached);
+      continue;
+    }
+    ++found;
+    expect_timed_clear(g, f, req, r);
+  }
+  // Measured: 37 of 40 (at 100000 iterations 38: the others may be infeasible).
+  EXPECT_GE(found, 0.85 * runs) << found << " of " << runs;
+}
+
+TEST(OmplTimed, CapabilitiesAndValidation) {
+  auto planner = make({{"timed", true}});
+  EXPECT_TRUE(planner->capabilities().timed);
+  EXPECT_TRUE(planner->capabilities().waits);
+  EXPECT_TRUE(planner->capabilities().continuous);
+  EXPECT_NE(validation_error({{"type", "ompl"}, {"timed", true}, {"algorithm", "PRM"}})
+                .find("exp.json: /methods/0/planner/algorithm: PRM cannot plan with \"timed\""),
+            std::string::npos);
+}
+
+}  // namespace
