@@ -47,10 +47,26 @@
 // the grid path's length (1 straight, sqrt 2 diagonal). Every returned cell
 // is valid by construction, so the conversion never fails.
 //
+// Time-aware variant ("timed": true): a CompoundStateSpace of
+// RealVectorStateSpace(2) and a time space (ticks after t0, over
+// [0, time_window]). A state is valid when its cell is valid at tick
+// floor(t) (one FCL manager per forecast tick; beyond the horizon the last
+// tick). A custom MotionValidator rejects motions backwards in time or
+// faster than `speed` (L1, cells per tick) and checks each cell passed
+// through at every tick it is occupied plus one (grid lag, swaps). The goal
+// is the goal cell at any time (a GoalSampleableRegion). Samples are drawn
+// only where and when they can be reached from the start and still reach
+// the goal in the window (static grid distances, a BFS each per call). The
+// trajectory is scheduled on the grid one 4-neighbour move per tick,
+// waiting until the trajectory has entered the next cell; every (cell,
+// tick) is then checked again with the swap rule, and a schedule that
+// fails is limit_reached, never a path. PRM is refused (its undirected
+// roadmap could run backwards in time).
+//
 // Statuses: found; invalid_start / invalid_goal (outside the grid or a
 // static cell); no_path when the goal is unreachable on the static grid
 // (connected components of free cells, recomputed only when the grid's
-// contents change) or when the goal cell is inside a predicted disc;
+// contents change) or, untimed, when the goal cell is inside a predicted disc;
 // limit_reached when OMPL ran out of iterations or time (a sampling planner
 // cannot prove that no path exists), for approximate solutions, and for an
 // exception inside OMPL (caught here: failure is a status).
@@ -76,7 +92,8 @@
 // Parameters (typical values): algorithm (RRTConnect), params (""),
 // max_iterations (20000), time_limit_ms (0 = none; 5-50 in experiments),
 // simplify (true), gate_probability (0.95), obstacle_radius (0.5 cells),
-// robot_radius (0: a point), max_radius (10 cells), log (false: OMPL quiet).
+// robot_radius (0: a point), max_radius (10 cells), log (false: OMPL quiet),
+// timed (false), speed (1 cell per tick), time_window (0 = 2 (W + H) / speed).
 #pragma once
 
 #include <cstdint>
