@@ -231,3 +231,32 @@ TEST_F(Runner, TimedRiskNeedsATimedPlanner) {
 }
 
 }  // namespace
+
+namespace {
+
+// The OMPL planner is seeded from the trial (stream "planner"): a run gives
+// the same trials on one job and on two.
+TEST_F(Runner, OmplTrialsDoNotDependOnTheNumberOfJobs) {
+  const ExperimentSpec spec = load(R"({"trials": 4, "world": {"width": 30, "height": 30, "static_obstacles": 60,
+    "dynamic_obstacles": {"count": 8}},
+    "methods": [{"label": "rrt", "planner": {"type": "ompl", "algorithm": "RRTConnect", "max_iterations": 3000}},
+                {"label": "rrt-timed", "estimator": "ukf", "risk": {"type": "arrival_time", "horizon": 5},
+                 "planner": {"type": "ompl", "timed": true, "algorithm": "RRT", "params": "goal_bias=0.3",
+                             "max_iterations": 3000}}]})");
+  check_runnable(spec, plugins);
+  const auto one = run_experiment(plugins, spec, 1, nullptr, {});
+  const auto two = run_experiment(plugins, spec, 2, nullptr, {});
+  ASSERT_EQ(one.size(), 8u);
+  ASSERT_EQ(two.size(), one.size());
+  int plans = 0;
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].failure, two[i].failure) << i;
+    EXPECT_EQ(one[i].ticks, two[i].ticks) << i;
+    EXPECT_EQ(one[i].path_length, two[i].path_length) << i;
+    EXPECT_EQ(one[i].expansions_total, two[i].expansions_total) << i;
+    plans += static_cast<int>(one[i].plans);
+  }
+  EXPECT_GT(plans, 8);
+}
+
+}  // namespace
