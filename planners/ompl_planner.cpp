@@ -608,7 +608,7 @@ struct OmplPlanner::Impl {
 
   /// Builds the OMPL problem for a W x H grid (again only when the size changes).
   void build(int w, int h) {
-    width = w, height = h;
+    width = height = -1;  // until the build succeeds
     auto plane = std::make_shared<ob::RealVectorStateSpace>(2);
     ob::RealVectorBounds bounds(2);
     // cell_of rounds half up: keep the upper border inside the last cell.
@@ -664,6 +664,7 @@ struct OmplPlanner::Impl {
     for (const auto& [name, value] : settings.params) planner->params().setParam(name, value);
     planner->setProblemDefinition(pdef);
     planner->setup();
+    width = w, height = h;
   }
 
   void free_states() {
