@@ -1,5 +1,6 @@
 #include "planners/astar.hpp"
 #include "planners/dstar_lite.hpp"
+#include "planners/ompl_planner.hpp"
 #include "planners/replan.hpp"
 #include "planners/risk_models.hpp"
 #include "planners/sipp.hpp"
@@ -30,6 +31,12 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
   planners.add("dstar_lite",
                "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
                [](const Params&) { return std::make_unique<DStarLite>(); });
+  planners.add("ompl",
+               "OMPL sampling planner (RRT, RRTstar, RRTConnect, PRM) in the plane or, timed, in "
+               "(x, y, t); FCL discs for predicted obstacles; executed as grid moves",
+               ompl_params(),
+               [](const Params& p) { return std::make_unique<OmplPlanner>(OmplSettings::from(p)); },
+               check_ompl_params);
 
   risks.add("snapshot", "current estimated cells are blocked (the classic A* baseline)", {},
             [](const Params&) { return std::make_unique<SnapshotRisk>(); });
