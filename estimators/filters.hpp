@@ -53,6 +53,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include <boost/random/normal_distribution.hpp>
 #include <boost/random/uniform_01.hpp>
@@ -98,7 +99,8 @@ Gaussian<M::kDim> initial_belief(const Z& zm, const Vec2d& z, const FilterSettin
   return b;
 }
 
-/// Checks, repairs and reports a covariance after a step.
+/// Checks, repairs and reports a covariance after an update (where a
+/// subtraction can cost definiteness): symmetrise, then a Cholesky test.
 template <int N>
 inline Outcome settle(MatN<N>& P, Outcome o = Outcome::ok) {
   symmetrise<N>(P);
@@ -107,6 +109,37 @@ inline Outcome settle(MatN<N>& P, Outcome o = Outcome::ok) {
     return Outcome::repaired;
   }
   return o;
+}
+
+/// The same after a prediction F P F^T + Q, which keeps a definite P
+/// definite: symmetrise and check finiteness only (a P that lost
+/// definiteness by rounding is caught by the next update's test or by the
+/// next sigma-point factorisation).
+template <int N>
+inline Outcome settle_predicted(MatN<N>& P, Outcome o = Outcome::ok) {
+  symmetrise<N>(P);
+  if (!P.allFinite()) {
+    repair_covariance<N>(P);
+    return Outcome::repaired;
+  }
+  return o;
+}
+
+/// P H^T and H P H^T of a linear measurement model; for `position` (H = [I 0])
+/// they are blocks of P, with no product.
+template <class Z, int N>
+inline void linear_measure(const Z& z, const VecN<N>& x, const MatN<N>& P, MatN<N, 2>& PHt,
+                           Mat2d& HPHt) {
+  if constexpr (std::is_same_v<Z, PositionMeasurement>) {
+    (void)z;
+    (void)x;
+    PHt = P.template leftCols<2>();
+    HPHt = P.template topLeftCorner<2, 2>();
+  } else {
+    const MatN<2, N> H = z.template jacobian<N>(x);
+    PHt = P * H.transpose();
+    HPHt = H * PHt;
+  }
 }
 
 // ---- kf ------------------------------------------------------------------
@@ -131,16 +164,19 @@ class Kf {
     }
     b.x = F_ * b.x;
     b.P = F_ * b.P * F_.transpose() + Q_;
-    return settle<N>(b.P);
+    return settle_predicted<N>(b.P);
   }
   Outcome update(Belief& b, const Vec2d& z) const {
     if (!z_.valid(z)) return Outcome::rejected;
-    const Mat2d S = H_ * b.P * H_.transpose() + R_;
-    Eigen::LLT<Mat2d> llt(S);
-    if (llt.info() != Eigen::Success) return settle<N>(b.P, Outcome::repaired);
-    const MatN<N, 2> K = llt.solve(H_ * b.P).transpose();
+    MatN<N, 2> PHt;
+    Mat2d S;
+    linear_measure<Z, N>(z_, b.x, b.P, PHt, S);
+    S += R_;
+    Mat2d Si;
+    if (!inverse_spd2(S, Si)) return settle<N>(b.P, Outcome::repaired);
+    const MatN<N, 2> K = PHt.lazyProduct(Si);
     b.x += K * (z - H_ * b.x);
-    b.P -= K * S * K.transpose();
+    b.P.noalias() -= K.lazyProduct(PHt.transpose());  // K S K^T = K (P H^T)^T
     return settle<N>(b.P);
   }
   Gaussian<N> gaussian(const Belief& b) const { return b; }
@@ -168,16 +204,17 @@ class Ekf {
     const MatN<N> F = m_.jacobian(b.x, dt);
     m_.f(b.x, dt);
     b.P = F * b.P * F.transpose() + m_.Q(dt);
-    return settle<N>(b.P);
+    return settle_predicted<N>(b.P);
   }
   Outcome update(Belief& b, const Vec2d& z) const {
     if (!z_.valid(z)) return Outcome::rejected;
     const MatN<2, N> H = z_.template jacobian<N>(b.x);
     const Mat2d R = z_.R();
-    const Mat2d S = H * b.P * H.transpose() + R;
-    Eigen::LLT<Mat2d> llt(S);
-    if (llt.info() != Eigen::Success) return settle<N>(b.P, Outcome::repaired);
-    const MatN<N, 2> K = llt.solve(H * b.P).transpose();
+    const MatN<N, 2> PHt = b.P * H.transpose();
+    const Mat2d S = H * PHt + R;
+    Mat2d Si;
+    if (!inverse_spd2(S, Si)) return settle<N>(b.P, Outcome::repaired);
+    const MatN<N, 2> K = PHt.lazyProduct(Si);
     b.x += K * z_.residual(z, z_.template h<N>(b.x));
     const MatN<N> IKH = MatN<N>::Identity() - K * H;
     b.P = IKH * b.P * IKH.transpose() + K * R * K.transpose();
@@ -213,8 +250,14 @@ class Ukf {
         sp_(s.julier ? julier_sigma_points<N>(s.kappa)
                      : MerweScaledSigmaPoints<N>(s.alpha, s.beta, s.kappa)) {}
   Belief init(const Vec2d& z) const { return initial_belief<M>(z_, z, s_); }
-  Outcome predict(Belief& b, double dt) const { return predict_with(b, dt, m_.Q(dt)); }
-  Outcome update(Belief& b, const Vec2d& z) const { return update_with(b, z, z_.R(), nullptr); }
+  Outcome predict(Belief& b, double dt) const {
+    if (dt != dt_) {  // Q per step length, cached
+      dt_ = dt;
+      Q_ = m_.Q(dt);
+    }
+    return predict_with(b, dt, Q_);
+  }
+  Outcome update(Belief& b, const Vec2d& z) const { return update_with(b, z, R_, nullptr); }
   Gaussian<N> gaussian(const Belief& b) const { return b; }
   const MerweScaledSigmaPoints<N>& scheme() const { return sp_; }
   const Z& measurement_model() const { return z_; }
@@ -224,7 +267,7 @@ class Ukf {
       const MatN<N> F = m_.jacobian(b.x, dt);
       m_.f(b.x, dt);
       b.P = F * b.P * F.transpose() + Q;
-      return settle<N>(b.P);
+      return settle_predicted<N>(b.P);
     }
     Outcome o = Outcome::ok;
     Points X;
@@ -244,16 +287,14 @@ class Ukf {
     }
     b.x = mean;
     b.P = P;
-    return settle<N>(b.P, o);
+    return settle_predicted<N>(b.P, o);
   }
 
   /// Measurement mean and covariance (without R) of h over (x, P), and the cross covariance.
   void measure(const Belief& b, Vec2d& zm, Mat2d& S, MatN<N, 2>& Pxz, Outcome& o) const {
     if (s_.linear_shortcut && Z::kLinear) {
-      const MatN<2, N> H = z_.template jacobian<N>(b.x);
       zm = z_.template h<N>(b.x);
-      Pxz = b.P * H.transpose();
-      S = H * Pxz;
+      linear_measure<Z, N>(z_, b.x, b.P, Pxz, S);
       return;
     }
     Points X;
@@ -279,12 +320,12 @@ class Ukf {
     MatN<N, 2> Pxz;
     measure(b, zm, S, Pxz, o);
     S += R;
-    Eigen::LLT<Mat2d> llt(S);
-    if (llt.info() != Eigen::Success) return settle<N>(b.P, Outcome::repaired);
-    const MatN<N, 2> K = llt.solve(Pxz.transpose()).transpose();
+    Mat2d Si;
+    if (!inverse_spd2(S, Si)) return settle<N>(b.P, Outcome::repaired);
+    const MatN<N, 2> K = Pxz.lazyProduct(Si);
     const Vec2d d = z_.residual(z, zm);
     b.x += K * d;
-    b.P -= K * S * K.transpose();
+    b.P.noalias() -= K.lazyProduct(Pxz.transpose());  // K S K^T = K Pxz^T
     if (info) {
       info->innovation = d;
       info->gain = K;
@@ -308,6 +349,9 @@ class Ukf {
   Z z_;
   FilterSettings s_;
   MerweScaledSigmaPoints<N> sp_;
+  Mat2d R_ = z_.R();
+  mutable double dt_ = -1.0;
+  mutable MatN<N> Q_ = MatN<N>::Zero();
 };
 
 // ---- aukf ----------------------------------------------------------------

@@ -9,6 +9,8 @@
 // reported fault, never an assert.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
@@ -32,7 +34,41 @@ struct Gaussian {
 /// P = (P + P^T) / 2 in place.
 template <int N>
 inline void symmetrise(MatN<N>& P) {
-  P = (0.5 * (P + P.transpose())).eval();  // eval: P and P^T alias
+  for (int j = 0; j < N; ++j)
+    for (int i = j + 1; i < N; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
+}
+
+/// Cholesky factor L (P = L L^T, lower) of a small fixed-size matrix, by the
+/// textbook recurrence (loops the compiler unrolls for N <= 5; Eigen's LLT
+/// is not unrolled and took a third of a Kalman step). Returns false when P
+/// is not positive definite (a pivot <= 0 or not finite); L is then partial.
+template <int N>
+inline bool cholesky(const MatN<N>& P, MatN<N>& L) {
+  for (int j = 0; j < N; ++j) {
+    double d = P(j, j);
+    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    const double ljj = std::sqrt(d), inv = 1.0 / ljj;
+    L(j, j) = ljj;
+    for (int i = j + 1; i < N; ++i) {
+      double v = P(i, j);
+      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
+      L(i, j) = v * inv;
+      L(j, i) = 0.0;
+    }
+  }
+  return true;
+}
+
+/// The inverse of a symmetric 2 x 2 matrix in closed form; false unless it is
+/// positive definite.
+inline bool inverse_spd2(const MatN<2>& S, MatN<2>& inv) {
+  const double det = S(0, 0) * S(1, 1) - S(0, 1) * S(1, 0);
+  if (!(det > 0.0) || !(S(0, 0) > 0.0) || !std::isfinite(det)) return false;
+  inv(0, 0) = S(1, 1) / det;
+  inv(1, 1) = S(0, 0) / det;
+  inv(0, 1) = inv(1, 0) = -0.5 * (S(0, 1) + S(1, 0)) / det;
+  return true;
 }
 
 /// Symmetrises P and, when it is not positive definite (or not finite),
@@ -47,8 +83,8 @@ bool repair_covariance(MatN<N>& P, double floor = 1e-9) {
   const MatN<N> S = 0.5 * (P + P.transpose());
   if ((S - P).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + P.cwiseAbs().maxCoeff())) repaired = true;
   P = S;
-  Eigen::LLT<MatN<N>> llt(P);
-  if (llt.info() == Eigen::Success) return repaired;
+  MatN<N> L;
+  if (cholesky<N>(P, L)) return repaired;
   Eigen::SelfAdjointEigenSolver<MatN<N>> es(P);
   const VecN<N> ev = es.eigenvalues().cwiseMax(floor);
   P = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
@@ -57,9 +93,26 @@ bool repair_covariance(MatN<N>& P, double floor = 1e-9) {
 }
 
 /// True when P is finite and its Cholesky factorisation succeeds.
+/// The same test as cholesky() succeeding, by the square-root-free L D L^T
+/// recurrence (positive definite iff every pivot d_j > 0): one division per
+/// pivot and no square roots.
 template <int N>
 inline bool positive_definite(const MatN<N>& P) {
-  return P.allFinite() && Eigen::LLT<MatN<N>>(P).info() == Eigen::Success;
+  MatN<N> L;  // unit lower triangle, strictly below the diagonal
+  double d[N], inv[N];
+  for (int j = 0; j < N; ++j) {
+    double dj = P(j, j);
+    for (int k = 0; k < j; ++k) dj -= L(j, k) * L(j, k) * d[k];
+    if (!(dj > 0.0) || !std::isfinite(dj)) return false;
+    d[j] = dj;
+    inv[j] = 1.0 / dj;
+    for (int i = j + 1; i < N; ++i) {
+      double v = P(i, j);
+      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k) * d[k];
+      L(i, j) = v * inv[j];
+    }
+  }
+  return true;
 }
 
 }  // namespace foresight::estimators

@@ -26,6 +26,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "estimators/gaussian.hpp"
+
 namespace foresight::estimators {
 
 template <int N>
@@ -47,9 +49,8 @@ struct MerweScaledSigmaPoints {
   /// Writes the 2N+1 points as columns. Returns false when P is not positive
   /// definite (its Cholesky factorisation failed); X is then unchanged.
   bool points(const Vector& m, const Matrix& P, Points& X) const {
-    Eigen::LLT<Matrix> llt(P);
-    if (llt.info() != Eigen::Success) return false;
-    const Matrix L = llt.matrixL();
+    Matrix L;
+    if (!P.allFinite() || !cholesky<N>(P, L)) return false;
     X.col(0) = m;
     for (int i = 0; i < N; ++i) {
       X.col(1 + i) = m + scale * L.col(i);
