@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 
@@ -437,6 +438,16 @@ json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>
           {"groups", groups}};
 }
 
+namespace {
+// NEES means of a filter that collapsed its covariance reach 1e40: print those in e-notation.
+std::string nees_text(double v) {
+  if (!(std::fabs(v) >= 1e5)) return fixed(v, 2);
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1e", v);
+  return b;
+}
+}  // namespace
+
 std::string tracking_markdown(const TrackingSpec& spec, const json& summary) {
   auto num = [](const json& g, const char* k) {
     return g.contains(k) && g[k].is_number() ? g[k].get<double>() : std::nan("");
@@ -460,7 +471,7 @@ std::string tracking_markdown(const TrackingSpec& spec, const json& summary) {
       md += "| " + g["method"].get<std::string>() + " | " + std::to_string(g["trials"].get<long long>()) +
             " | " + fixed(num(g, "rmse_mean"), 3) + " ± " + fixed(num(g, "rmse_ci95_half"), 3) + " | " +
             fixed(num(g, "pred_rmse_1_mean"), 3) + " | " + fixed(num(g, "pred_rmse_5_mean"), 3) + " | " +
-            fixed(num(g, "pred_rmse_10_mean"), 3) + " | " + fixed(num(g, "nees_mean"), 2) + " | " +
+            fixed(num(g, "pred_rmse_10_mean"), 3) + " | " + nees_text(num(g, "nees_mean")) + " | " +
             fixed(100 * num(g, "nees_in_band_mean"), 0) + " % | " + fixed(num(g, "step_us_median"), 2) +
             " | " + std::to_string(g["diverged"].get<long long>()) + " |\n";
     }
