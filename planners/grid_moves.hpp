@@ -45,21 +45,31 @@ inline double distance(Cell a, Cell b, Connectivity c) {
   return (hi - lo) + kSqrt2 * lo;
 }
 
-/// An open-list entry of the tick-cost searches: key = f << 32 | ~g (smaller
-/// f first, then larger g), then the node id.
+/// Lower bound on the cost (length + wait_cost per tick waited) from a cell
+/// at `d` = distance() from the goal when at least `r` more ticks must pass
+/// before the goal may be entered: every tick costs at least w1 =
+/// min(wait_cost, 1), so cost >= max(d, d + w1 (r - d)). Consistent: d obeys
+/// the triangle inequality and one tick (a move of length >= 1 or a wait)
+/// lowers w1 r + (1 - w1) d by at most its own cost.
+inline double timed_bound(double d, int r, double w1) {
+  return r > d ? d + w1 * (r - d) : d;
+}
+
+/// An open-list entry of the timed searches (space-time A*, SIPP): smaller
+/// f first, then larger g, then the smaller node id.
 struct Entry {
-  std::uint64_t key;
+  double f;
+  double g;
   std::uint32_t node;
 };
-inline std::uint64_t key(std::uint32_t f, std::uint32_t g) {
-  return (static_cast<std::uint64_t>(f) << 32) | (~g);
-}
-/// Heap order for std::push_heap / pop_heap (a min-heap on (key, node)); a
+/// Heap order for std::push_heap / pop_heap (a min-heap on (f, -g, node)); a
 /// function object, so that the heap's calls are inlined (a function
 /// pointer was not: 13 % of SIPP's profile).
 struct Later {
   bool operator()(const Entry& a, const Entry& b) const {
-    return a.key > b.key || (a.key == b.key && a.node > b.node);
+    if (a.f != b.f) return a.f > b.f;
+    if (a.g != b.g) return a.g < b.g;
+    return a.node > b.node;
   }
 };
 inline constexpr Later later{};

@@ -48,7 +48,8 @@ struct PlanStats {
 struct PlanResult {
   PlanStatus status = PlanStatus::no_path;
   std::vector<PathStep> path;  // path[0] is the start at t0; empty unless found
-  double cost = 0.0;           // path length (1 straight, sqrt 2 diagonal)
+  double cost = 0.0;           // path length (1 straight, sqrt 2 diagonal), plus
+                               // wait_cost per tick waited for planners that wait
   PlanStats stats;
 };
 

@@ -17,6 +17,10 @@ ParamSpecs gate_params(int horizon) {
       param::integer("max_radius", 10, 0, 1000, "largest gate half-width, cells"),
   };
 }
+ParamSpec wait_param() {
+  return param::number("wait_cost", 1.0, 0.0, 1e6,
+                       "cost of one tick of waiting; a move costs its length (1 or sqrt 2)");
+}
 }  // namespace
 
 void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
@@ -25,9 +29,11 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                [](const Params&) { return std::make_unique<AStar>(); });
   planners.add("spacetime_astar",
                "A* over (cell, tick) with waits; vertex and swap conflicts from timed layers",
-               {}, [](const Params&) { return std::make_unique<SpaceTimeAStar>(); });
+               {wait_param()},
+               [](const Params& p) { return std::make_unique<SpaceTimeAStar>(p.number("wait_cost")); });
   planners.add("sipp", "Safe Interval Path Planning over timed layers (Phillips & Likhachev 2011)",
-               {}, [](const Params&) { return std::make_unique<Sipp>(); });
+               {wait_param()},
+               [](const Params& p) { return std::make_unique<Sipp>(p.number("wait_cost")); });
   planners.add("dstar_lite",
                "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
                [](const Params&) { return std::make_unique<DStarLite>(); });

@@ -11,6 +11,7 @@ void Sipp::clear() {
   first_.clear();
   count_.clear();
   pool_.clear();
+  labels_.clear();
   open_.clear();
   generation_ = 0;
 }
@@ -25,15 +26,43 @@ std::pair<int, int> Sipp::intervals(int cell, int start) {
     const bool free = !layers_[static_cast<size_t>(k)][c] || (k == 0 && cell == start);
     if (free && lo < 0) lo = k;
     if (!free && lo >= 0) {
-      pool_.push_back({cell, lo, k - 1, -1, -1, false});
+      pool_.push_back({cell, lo, k - 1, -1});
       lo = -1;
     }
   }
-  if (lo >= 0) pool_.push_back({cell, lo, kForever, -1, -1, false});
+  if (lo >= 0) pool_.push_back({cell, lo, kForever, -1});
   stamp_[c] = generation_;
   first_[c] = first;
   count_[c] = static_cast<int>(pool_.size()) - first;
   return {first, count_[c]};
+}
+
+bool Sipp::insert(int state, int t, double c, int parent) {
+  State& st = pool_[static_cast<size_t>(state)];
+  // Beyond the last layer the problem is static: times compare clamped.
+  const int last = static_cast<int>(layers_.size()) - 1;
+  const int tc = std::min(t, last);
+  auto dominates = [&](int t1, double c1, int t2, double c2) {
+    return t1 <= t2 && c1 + wait_cost_ * (t2 - t1) <= c2 + kEps;
+  };
+  for (int l = st.head; l >= 0; l = labels_[static_cast<size_t>(l)].next) {
+    const Label& o = labels_[static_cast<size_t>(l)];
+    if (dominates(std::min(o.t, last), o.c, tc, c)) return false;
+  }
+  // Unlink the open labels the new one dominates (closed ones stay: by
+  // transitivity they still only prune what the new label would).
+  for (int* link = &st.head; *link >= 0;) {
+    Label& o = labels_[static_cast<size_t>(*link)];
+    if (!o.closed && dominates(tc, c, std::min(o.t, last), o.c)) {
+      o.dead = true;
+      *link = o.next;
+    } else {
+      link = &o.next;
+    }
+  }
+  labels_.push_back({state, t, parent, st.head, c, false, false});
+  st.head = static_cast<int>(labels_.size()) - 1;
+  return true;
 }
 
 void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
@@ -66,6 +95,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     generation_ = 1;
   }
   pool_.clear();
+  labels_.clear();
   open_.clear();
   layers_.resize(static_cast<size_t>(risk.layers()));
   for (int k = 0; k < risk.layers(); ++k) layers_[static_cast<size_t>(k)] = risk.layer(k);
@@ -75,24 +105,23 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   const auto [gfirst, gcount] = intervals(goal, start);
   if (gcount == 0 || pool_[static_cast<size_t>(gfirst + gcount - 1)].hi != kForever)
     return finish(PlanStatus::no_path);
+  const int goal_state = gfirst + gcount - 1;
+  const int goal_lo = pool_[static_cast<size_t>(goal_state)].lo;
   const Connectivity conn = grid.connectivity();
   const int dirs = moves::count(grid);
-  // f = g + h, h the fewest moves. (Raising f to goal_lo, as space-time A*
-  // does, would make states of different g tie in f; the tie-break towards
-  // the larger g would then close an interval at a later arrival than its
-  // earliest.)
-  auto f_of = [&](int cell, int g) { return g + moves::ticks(grid.cell(cell), req.goal, conn); };
+  const double w1 = std::min(wait_cost_, 1.0);
   auto push = [&](int id) {
-    const State& s = pool_[static_cast<size_t>(id)];
-    open_.push_back(
-        {moves::key(static_cast<std::uint32_t>(f_of(s.cell, s.g)), static_cast<std::uint32_t>(s.g)),
-         static_cast<std::uint32_t>(id)});
+    const Label& l = labels_[static_cast<size_t>(id)];
+    const int cell = pool_[static_cast<size_t>(l.state)].cell;
+    const double h =
+        moves::timed_bound(moves::distance(grid.cell(cell), req.goal, conn), goal_lo - l.t, w1);
+    open_.push_back({l.c + h, l.c, static_cast<std::uint32_t>(id)});
     std::push_heap(open_.begin(), open_.end(), moves::later);
   };
 
   const int s0 = intervals(start, start).first;  // its first interval starts at 0
-  pool_[static_cast<size_t>(s0)].g = 0;
-  push(s0);
+  insert(s0, 0, 0.0, -1);
+  push(0);
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
@@ -102,55 +131,48 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
 
   while (!open_.empty()) {
     std::pop_heap(open_.begin(), open_.end(), moves::later);
-    const moves::Entry e = open_.back();
+    const int id = static_cast<int>(open_.back().node);
     open_.pop_back();
-    const int id = static_cast<int>(e.node);
-    const auto g = static_cast<int>(~static_cast<std::uint32_t>(e.key));
-    {
-      const State& cur = pool_[static_cast<size_t>(id)];
-      if (cur.closed || cur.g != g) continue;  // stale
-      if (cur.cell == goal && cur.hi == kForever) {
-        // Walk back: a state is held from its arrival tick g until the tick
-        // before its successor's arrival (waits), entered by one move.
-        out.path.resize(static_cast<size_t>(g) + 1);
-        int k = g;
-        for (int s = id;;) {
-          const State& st = pool_[static_cast<size_t>(s)];
-          const Cell c = grid.cell(st.cell);
-          for (; k >= st.g; --k) out.path[static_cast<size_t>(k)] = {c, req.t0 + k};
-          if (st.parent < 0) break;
-          out.cost += move_cost(grid.cell(pool_[static_cast<size_t>(st.parent)].cell), c);
-          s = st.parent;
-        }
-        return done(PlanStatus::found);
+    const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
+    if (cur.closed || cur.dead) continue;
+    if (cur.state == goal_state) {
+      // Walk back: a label's cell is held from its arrival tick until the
+      // tick before its successor's arrival (waits), entered by one move.
+      out.path.resize(static_cast<size_t>(cur.t) + 1);
+      int k = cur.t;
+      for (int l = id; l >= 0; l = labels_[static_cast<size_t>(l)].parent) {
+        const Label& lb = labels_[static_cast<size_t>(l)];
+        const Cell c = grid.cell(pool_[static_cast<size_t>(lb.state)].cell);
+        for (; k >= lb.t; --k) out.path[static_cast<size_t>(k)] = {c, req.t0 + k};
       }
+      out.cost = cur.c;
+      return done(PlanStatus::found);
     }
     if (limit.max_expansions > 0 && expansions >= limit.max_expansions)
       return done(PlanStatus::limit_reached);
     if (limit.max_time_ms > 0.0 && (expansions & 1023) == 0 &&
         clock.elapsed_ms() > limit.max_time_ms)
       return done(PlanStatus::limit_reached);
-    pool_[static_cast<size_t>(id)].closed = true;
+    labels_[static_cast<size_t>(id)].closed = true;
     ++expansions;
 
-    const State cur = pool_[static_cast<size_t>(id)];  // a copy: intervals() may grow the pool
-    const int a = cur.cell, x = a % w, y = a / w;
+    const State here = pool_[static_cast<size_t>(cur.state)];  // a copy: intervals() may grow the pool
+    const int a = here.cell, x = a % w, y = a / w;
     for (int m = 0; m < dirs; ++m) {
       if (!moves::geometric(grid, x, y, m)) continue;
       const int b = a + moves::kDy[m] * w + moves::kDx[m];
       if (grid.blocked(b)) continue;
+      const double len = moves::length(m);
       const auto [first, count] = intervals(b, start);
       for (int j = first; j < first + count; ++j) {
-        State& nb = pool_[static_cast<size_t>(j)];
-        const int t = std::max(g + 1, nb.lo);  // earliest arrival in this interval
-        if (t > cur.hi + 1) break;             // later intervals start later still
+        const State& nb = pool_[static_cast<size_t>(j)];
+        const int t = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
+        if (t > here.hi + 1) break;                // later intervals start later still
         if (t > nb.hi) continue;
         // Leaving at the last safe tick of a: the swap rule may forbid it.
-        if (t == cur.hi + 1 && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
-        if (nb.closed || (nb.g >= 0 && nb.g <= t)) continue;
-        nb.g = t;
-        nb.parent = id;
-        push(j);
+        if (t == here.hi + 1 && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
+        if (!insert(j, t, cur.c + wait_cost_ * (t - 1 - cur.t) + len, id)) continue;
+        push(static_cast<int>(labels_.size()) - 1);
         ++generated;
       }
     }

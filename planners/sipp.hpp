@@ -5,28 +5,46 @@
 // A safe interval of a cell is a maximal run of consecutive ticks at which
 // the timed RiskMap leaves it free (layer k = tick t0 + k; beyond the last
 // layer L every tick reads layer L, so the last interval of a cell free in
-// layer L is unbounded). A state is (cell, safe interval) and its g the
-// earliest arrival tick in that interval: arriving earlier dominates, since
-// the robot can wait inside the interval. The safe intervals of a cell are
-// computed when the search first reaches it.
+// layer L is unbounded). The safe intervals of a cell are computed when the
+// search first reaches it.
 //
-// Successors of (a, [lo_a, hi_a]) reached at tick t: for each neighbour b
-// and each safe interval [lo_b, hi_b] of b, the earliest arrival
-// t' = max(t + 1, lo_b), departing a at t' - 1, with t' - 1 <= hi_a and
-// t' <= hi_b; the swap rule of planners/risk_models.hpp (a blocked at t' and
-// b at t' - 1) can only bite when the robot leaves at the last tick of its
-// interval (t' = hi_a + 1), where no later departure exists. Vertex and swap
-// conflicts are thus exactly those of space-time A*, and the arrival tick
-// equals space-time A*'s (tests/planners/spacetime_test.cpp).
+// Cost as in space-time A*: the path's length (1 straight, sqrt 2 diagonal)
+// plus wait_cost per tick waited; PlanResult.cost is this cost. Since the
+// cost is not the arrival time, one earliest-arrival state per (cell,
+// interval), as in the original SIPP, is not exact (a later arrival can be
+// shorter). Each (cell, interval) keeps instead a list of labels (arrival
+// tick t, cost c) that are not dominated: (t1, c1) dominates (t2, c2) when
+// t1 <= t2 and c1 + wait_cost (t2 - t1) <= c2 (the first can wait into the
+// second inside the interval); ticks compare clamped to L, beyond which the
+// problem is static. This is label-setting search with dominance (as in
+// multi-criteria shortest paths) on SIPP's (cell, interval) graph; that SIPP
+// must keep more than the earliest-arrival node per interval once the
+// earliest arrival no longer dominates is the point of Ali & Yakovlev,
+// "Safe Interval Path Planning with Kinodynamic Constraints", AAAI 2023
+// (arXiv:2302.00776). Optimality: a dominated label's every completion is
+// matched, at no more cost, by waiting from the dominating one.
+// A label is an A* node; labels are exact: the cost equals space-time A*'s
+// on every instance, 4- and 8-connected (tests/planners/timed_test.cpp).
 //
-// Cost and ties as in space-time A* (1 per tick; f = arrival + fewest moves
-// to the goal; ties to the larger g); the goal is reached only in its
-// unbounded safe interval.
-// Layer 0 is never checked at the start cell. The reported cost is the
-// path's length; the path lists every tick, waits included.
+// Successors of a label at (a, [lo_a, hi_a]), arrival t: for each neighbour
+// b and each safe interval [lo_b, hi_b] of b, the earliest arrival
+// t' = max(t + 1, lo_b) (a later one in the same interval is dominated),
+// departing a at t' - 1 <= hi_a, with t' <= hi_b, at cost
+// c + wait_cost (t' - 1 - t) + length; the swap rule of
+// planners/risk_models.hpp (a blocked at t' and b at t' - 1) can only bite
+// when the robot leaves at the last tick of its interval (t' = hi_a + 1),
+// where no later departure exists. Vertex and swap conflicts are thus
+// exactly those of space-time A*.
 //
-// Memory: per-cell interval lists in one pool, stamped per call; the open
-// list is a binary heap whose capacity is reused.
+// Heuristic and ties as in space-time A* (moves::timed_bound to the lowest
+// tick of the goal's unbounded interval; ties to the larger g); the goal is
+// reached only in its unbounded safe interval. Layer 0 is never checked at
+// the start cell. The path lists every tick, waits included.
+//
+// Parameter: wait_cost >= 0 (default 1), as in space-time A*.
+// Memory: per-cell interval lists and the labels in two pools, stamped or
+// cleared per call (capacity reused); the open list is a binary heap whose
+// capacity is reused.
 // Capabilities: timed, waits, needs_timed.
 #pragma once
 
@@ -40,6 +58,7 @@ namespace foresight::planners {
 
 class Sipp final : public Planner {
  public:
+  explicit Sipp(double wait_cost = 1.0) : wait_cost_(wait_cost) {}
   PlannerCapabilities capabilities() const override {
     return {.timed = true, .needs_timed = true, .waits = true};
   }
@@ -49,20 +68,32 @@ class Sipp final : public Planner {
 
  private:
   static constexpr int kForever = 1 << 29;
-  struct State {  // one safe interval of one cell, and the search's node for it
+  static constexpr double kEps = 1e-9;  // cost slack in the dominance test
+  struct State {  // one safe interval of one cell
     int cell;
     int lo, hi;  // ticks - t0, hi = kForever when unbounded
-    int g;       // earliest arrival found, -1 when not reached
-    int parent;  // state id of the predecessor
-    bool closed;
+    int head;    // its first label, -1 when none
+  };
+  struct Label {  // an arrival (tick, cost) in a state: the search's node
+    int state;
+    int t;       // arrival tick - t0
+    int parent;  // label of the predecessor, -1 at the start
+    int next;    // next label of the same state, -1 at the end
+    double c;    // cost from the start
+    bool closed, dead;  // dead: dominated while open
   };
   /// The first state id and count of `cell`'s intervals, computing them once per call.
   std::pair<int, int> intervals(int cell, int start);
+  /// Adds the label (t, c) from `parent` to `state` unless a label there
+  /// dominates it; drops the open labels it dominates. True when added.
+  bool insert(int state, int t, double c, int parent);
 
+  double wait_cost_;
   std::uint32_t generation_ = 0;
   std::vector<std::uint32_t> stamp_;  // per cell: intervals computed in this generation
   std::vector<int> first_, count_;    // per cell: its states in pool_
   std::vector<State> pool_;
+  std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   std::vector<moves::Entry> open_;
 };

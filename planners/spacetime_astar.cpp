@@ -49,15 +49,15 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
   const int n = grid.size(), w = grid.width();
   const int last = risk.layers() - 1;
   const size_t states = static_cast<size_t>(n) * static_cast<size_t>(last + 1);
-  // State ids are 32-bit and a node is 12 bytes: past kMaxStates (about
-  // 800 MB) the search is refused as over its limit rather than allocated.
+  // State ids are 32-bit and a node is 16 bytes: past kMaxStates (about
+  // 1 GB) the search is refused as over its limit rather than allocated.
   if (states > kMaxStates) return finish(PlanStatus::limit_reached);
   if (n != cells_) {
-    nodes_.assign(states, Node{0, 0, 0});
+    nodes_.assign(states, Node{0, 0, 0.0});
     cells_ = n;
     generation_ = 0;
   } else if (nodes_.size() < states) {
-    nodes_.resize(states, Node{0, 0, 0});
+    nodes_.resize(states, Node{0, 0, 0.0});
   }
   if (generation_ >= (1u << 30)) {  // stamps would wrap: clear once
     for (auto& nd : nodes_) nd.stamp = 0;
@@ -70,15 +70,17 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
   if (goal_from > std::max(last, 1)) return finish(PlanStatus::no_path);  // blocked for good
   const Connectivity conn = grid.connectivity();
   const int dirs = moves::count(grid);
-  auto f_of = [&](int cell, std::uint32_t g) {
-    const auto h = static_cast<std::uint32_t>(moves::ticks(grid.cell(cell), req.goal, conn));
-    return std::max<std::uint32_t>(g + h, static_cast<std::uint32_t>(goal_from));
+  const double wait = wait_cost_, w1 = std::min(wait_cost_, 1.0);
+  // In the last layer the tick is >= goal_from already: no wait is needed.
+  auto f_of = [&](int cell, int layer, double g) {
+    const int r = layer < last ? goal_from - layer : 0;
+    return g + moves::timed_bound(moves::distance(grid.cell(cell), req.goal, conn), r, w1);
   };
 
   Node* const nodes = nodes_.data();
   open_.clear();
-  nodes[start] = {open_tag, 0, static_cast<std::uint32_t>(start)};
-  open_.push_back({moves::key(f_of(start, 0), 0), static_cast<std::uint32_t>(start)});
+  nodes[start] = {open_tag, static_cast<std::uint32_t>(start), 0.0};
+  open_.push_back({f_of(start, 0, 0.0), 0.0, static_cast<std::uint32_t>(start)});
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
@@ -91,22 +93,21 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
     const moves::Entry e = open_.back();
     open_.pop_back();
     Node& cur = nodes[e.node];
-    const std::uint32_t g = ~static_cast<std::uint32_t>(e.key);
+    const double g = e.g;
     if (cur.stamp == closed_tag || cur.g != g) continue;  // stale
     const int layer = static_cast<int>(e.node / static_cast<std::uint32_t>(n));
     const int a = static_cast<int>(e.node - static_cast<std::uint32_t>(layer * n));
-    if (a == goal && static_cast<int>(g) >= goal_from) {
-      out.path.resize(static_cast<size_t>(g) + 1);
+    // In the last layer the tick is >= max(last, 1) >= goal_from (goal != start).
+    if (a == goal && (layer >= goal_from || layer == last)) {
+      // The tick is the number of steps back to the start (its own parent).
+      int ticks = 0;
+      for (std::uint32_t id = e.node; nodes[id].parent != id; id = nodes[id].parent) ++ticks;
+      out.path.resize(static_cast<size_t>(ticks) + 1);
       std::uint32_t id = e.node;
-      Cell prev{};
-      for (auto k = static_cast<int>(g);; --k) {
-        const Cell c = grid.cell(static_cast<int>(id % static_cast<std::uint32_t>(n)));
-        out.path[static_cast<size_t>(k)] = {c, req.t0 + k};
-        if (k < static_cast<int>(g) && !(c == prev)) out.cost += move_cost(c, prev);
-        prev = c;
-        if (k == 0) break;
-        id = nodes[id].parent;
-      }
+      for (int k = ticks; k >= 0; --k, id = nodes[id].parent)
+        out.path[static_cast<size_t>(k)] = {
+            grid.cell(static_cast<int>(id % static_cast<std::uint32_t>(n))), req.t0 + k};
+      out.cost = g;
       return done(PlanStatus::found);
     }
     if (limit.max_expansions > 0 && expansions >= limit.max_expansions)
@@ -119,21 +120,21 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
 
     const int x = a % w, y = a / w;
     const int next_layer = std::min(layer + 1, last);
-    const std::uint32_t ng = g + 1;
-    auto relax = [&](int b) {
+    auto relax = [&](int b, double step) {
       if (!move_allowed(risk, a, b, layer)) return;
       const std::uint32_t id = static_cast<std::uint32_t>(next_layer * n + b);
       Node& nb = nodes[id];
+      const double ng = g + step;
       if (nb.stamp == closed_tag || (nb.stamp == open_tag && nb.g <= ng)) return;
-      nb = {open_tag, ng, e.node};
-      open_.push_back({moves::key(f_of(b, ng), ng), id});
+      nb = {open_tag, e.node, ng};
+      open_.push_back({f_of(b, next_layer, ng), ng, id});
       std::push_heap(open_.begin(), open_.end(), moves::later);
       ++generated;
     };
     for (int m = 0; m < dirs; ++m)
       if (moves::geometric(grid, x, y, m) && !grid.blocked(a + moves::kDy[m] * w + moves::kDx[m]))
-        relax(a + moves::kDy[m] * w + moves::kDx[m]);
-    if (layer < last) relax(a);  // wait; beyond the last layer a wait changes nothing
+        relax(a + moves::kDy[m] * w + moves::kDx[m], moves::length(m));
+    if (layer < last) relax(a, wait);  // wait; beyond the last layer a wait changes nothing
   }
   done(PlanStatus::no_path);
 }

@@ -8,12 +8,14 @@
 // conflicts (move_allowed: b not blocked in layer k + 1, and not "a blocked
 // in layer k + 1 and b in layer k"); a diagonal cuts no static corner.
 //
-// Cost: 1 per tick, for a move and for a wait alike; the objective is the
-// arrival tick (for 4-connected moves, path length + ticks waited). The
-// reported cost is the path's length (1 straight, sqrt 2 diagonal). Ties in
-// f go to the larger g, then the smaller state id. Heuristic: the fewest
-// moves to the goal (Manhattan, or Chebyshev when 8-connected), raised to
-// the first tick from which the goal stays free (consistent).
+// Cost: the path's length (a move costs move_cost: 1 straight, sqrt 2
+// diagonal, as in A*) plus wait_cost per tick waited; PlanResult.cost is
+// this cost. Ties in f go to the larger g, then the smaller state id.
+// Heuristic (moves::timed_bound): the octile (8) or Manhattan (4) distance
+// to the goal, raised by min(wait_cost, 1) per tick still needed before the
+// first tick from which the goal stays free (admissible and consistent).
+// g is a double: sums of 1, sqrt 2 and wait_cost are exact enough (paths
+// here are < 1e7 steps) and a fixed point would round sqrt 2.
 //
 // Goal: the goal cell counts as reached only at a tick from which it stays
 // free in every later layer (the robot can stay there); start = goal is
@@ -21,12 +23,15 @@
 //
 // Termination: beyond the last layer L every lookup reads layer L, so the
 // problem is static there: states (cell, k) with k >= L are merged into
-// (cell, L) (keeping their true tick as g), and waits there are dropped.
+// (cell, L) (the cost to go no longer depends on the tick; the path's ticks
+// are recounted from the parents), and waits there are dropped.
 // The state space is finite (cells x (L + 1)), each state is closed once.
 //
 // Memory: one node per state, stamped with a generation (no clearing
 // between calls); the open list is a binary heap whose capacity is reused.
 // More than kMaxStates states (cells x layers) give limit_reached.
+// Parameter: wait_cost >= 0, cost of one tick of waiting (default 1, the
+// cost of a straight move; 0 makes waiting free, large values avoid it).
 // Capabilities: timed, waits, needs_timed.
 #pragma once
 
@@ -40,6 +45,7 @@ namespace foresight::planners {
 
 class SpaceTimeAStar final : public Planner {
  public:
+  explicit SpaceTimeAStar(double wait_cost = 1.0) : wait_cost_(wait_cost) {}
   PlannerCapabilities capabilities() const override {
     return {.timed = true, .needs_timed = true, .waits = true};
   }
@@ -52,9 +58,10 @@ class SpaceTimeAStar final : public Planner {
  private:
   struct Node {
     std::uint32_t stamp;   // generation << 1 | closed
-    std::uint32_t g;       // arrival tick - t0
-    std::uint32_t parent;  // state id of the predecessor
+    std::uint32_t parent;  // state id of the predecessor (the start: itself)
+    double g;              // cost from the start
   };
+  double wait_cost_;
   std::uint32_t generation_ = 0;
   int cells_ = 0;
   std::vector<Node> nodes_;  // state id = layer * cells + cell

@@ -18,8 +18,10 @@
 //   `timed` risk maps (horizon H, gate 0.95, beyond "snapshot"); each
 //   iteration plans from (1,1) to (198,198) on the next map. Counters, from
 //   one pass over the kFrames maps: expansions (per query), found (share of
-//   queries with a path), arrival_sum (sum of arrival ticks - t0 over the
-//   queries with a path; equal for both planners).
+//   queries with a path), cost_sum (sum of the costs, length + 1 per tick
+//   waited, over the queries with a path; equal for both planners),
+//   arrival_sum (sum of arrival ticks - t0; may differ between equal-cost
+//   paths).
 #include <benchmark/benchmark.h>
 
 #include <optional>
@@ -175,18 +177,21 @@ void timed_queries(benchmark::State& state) {
   // Counters from one untimed pass over the kFrames maps, so that both
   // planners report the same queries whatever their iteration counts.
   long long expansions = 0, found = 0, arrival = 0;
+  double cost = 0.0;
   for (const auto& m : maps) {
     planner.solve({kStart, kGoal, 0}, m, {}, res);
     expansions += res.stats.expansions;
     if (res.status == PlanStatus::found) {
       ++found;
       arrival += static_cast<long long>(res.path.size()) - 1;
+      cost += res.cost;
     }
   }
   const auto n = static_cast<double>(maps.size());
   state.counters["expansions"] = static_cast<double>(expansions) / n;
   state.counters["found"] = static_cast<double>(found) / n;
   state.counters["arrival_sum"] = static_cast<double>(arrival);
+  state.counters["cost_sum"] = cost;
 }
 
 void BM_SpaceTimeAStar(benchmark::State& state) { timed_queries<SpaceTimeAStar>(state); }

@@ -169,11 +169,6 @@ TEST_P(ScenAgreement, OptimalLengthsOnStaticMaps) {
     GTEST_SKIP() << "shared MovingAI data not found at " << shared_movingai()
                  << " (set FORESIGHT_DATA); the in-repository files still ran";
   const json pj = planner_spec(plugins(), c.planner, {});
-  // TEMPORARY (merge of planners-grid and planners-maps): space-time A* and
-  // SIPP minimise arrival ticks, so their 8-connected paths are not the
-  // shortest; their cost model is being changed to length + waits.
-  if (plugins().planners.make(pj)->capabilities().waits)
-    GTEST_SKIP() << c.planner << " minimises ticks, not length, on 8-connected maps";
   const ScenReport r = run_scenario(plugins(), c.scen, pj, {}, c.every);
   const size_t total = worlds::read_scenario(c.scen).queries.size();
   EXPECT_EQ(r.queries, static_cast<long long>((total + c.every - 1) / c.every));

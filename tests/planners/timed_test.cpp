@@ -1,6 +1,7 @@
 // The timed risk model, space-time A* and SIPP: known answers (head-on
-// corridor, swap), agreement with A* without dynamic obstacles, and SIPP =
-// space-time A* on seeded random timed instances.
+// corridor, swap, a diagonal detour against a wait), agreement with A*
+// without dynamic obstacles, and SIPP = space-time A* in cost (length +
+// wait_cost per tick waited) on seeded random timed instances.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -37,8 +38,10 @@ Forecast exact_forecast(const std::vector<std::vector<Cell>>& tracks, int horizo
   return f;
 }
 
-// Checks a timed path against the rules of planners/risk_models.hpp.
-void expect_valid_timed(const RiskMap& r, const PlanRequest& req, const PlanResult& res) {
+// Checks a timed path against the rules of planners/risk_models.hpp, and
+// that its cost is its length plus wait_cost per tick waited.
+void expect_valid_timed(const RiskMap& r, const PlanRequest& req, const PlanResult& res,
+                        double wait_cost = 1.0) {
   const Grid& g = r.grid();
   ASSERT_EQ(res.status, PlanStatus::found);
   ASSERT_FALSE(res.path.empty());
@@ -60,7 +63,7 @@ void expect_valid_timed(const RiskMap& r, const PlanRequest& req, const PlanResu
     }
     EXPECT_TRUE(move_allowed(r, g.index(a), g.index(b), static_cast<int>(k) - 1))
         << "conflict moving to (" << b.x << ", " << b.y << ") at tick " << k;
-    if (!(a == b)) length += move_cost(a, b);
+    length += a == b ? wait_cost : move_cost(a, b);
   }
   EXPECT_NEAR(res.cost, length, 1e-9);
   // The robot can stay at the goal from its arrival on.
@@ -127,7 +130,8 @@ TEST_F(TimedPlanners, HeadOnInACorridorWaitsInTheNiche) {
     // In the niche while the obstacle passes x = 4 at tick 6, out at 7, then 6 moves.
     ASSERT_EQ(res.path.size(), 14u);
     EXPECT_EQ(res.path[6].cell, (Cell{4, 0}));
-    EXPECT_EQ(res.cost, 12.0);  // 10 along the corridor and 2 into and out of the niche
+    // 10 along the corridor, 2 into and out of the niche, one tick waited there.
+    EXPECT_NEAR(res.cost, 13.0, 1e-12);
   }
 }
 
@@ -176,6 +180,62 @@ TEST_F(TimedPlanners, GoalIsReachedOnlyWhenItStaysFree) {
     p->solve(req, r, {}, res);
     expect_valid_timed(r, req, res);
     EXPECT_EQ(res.path.size(), 7u);
+    EXPECT_NEAR(res.cost, 6.0, 1e-12);  // 4 moves and 2 ticks waited (or moved)
+  }
+}
+
+// 8-connected 3 x 2: an obstacle holds (1, 1) at ticks 0 and 1, then steps
+// up to (1, 0) behind the robot. Going (0, 1) -> (2, 1) costs either a wait
+// and two straight moves (2 + wait_cost) or a diagonal detour over (1, 0)
+// (2 sqrt 2). Which is cheaper depends on wait_cost; the old tick cost took
+// the detour (arrival 2) whatever a wait cost.
+TEST(TimedPlannersWaitCost, DiagonalDetourAgainstWaiting) {
+  Grid g(3, 2, Connectivity::eight);
+  const Forecast f = exact_forecast({{{1, 1}, {1, 1}, {1, 0}}}, 2);
+  RiskMap r;
+  TimedRisk(Params(timed_params(2, "last"))).build(g, f, r);
+  const PlanRequest req{{0, 1}, {2, 1}, 0};
+  struct Case {
+    double wait_cost, cost;
+    size_t steps;
+    Cell second;
+  };
+  const Case cases[] = {
+      {1.0, 2 * kSqrt2, 3, {1, 0}},  // 3 > 2.83: the detour
+      {0.5, 2.5, 4, {0, 1}},         // 2.5 < 2.83: wait, then straight
+  };
+  for (const Case& c : cases) {
+    SpaceTimeAStar st(c.wait_cost);
+    Sipp sipp(c.wait_cost);
+    for (Planner* p : {static_cast<Planner*>(&st), static_cast<Planner*>(&sipp)}) {
+      PlanResult res;
+      p->solve(req, r, {}, res);
+      expect_valid_timed(r, req, res, c.wait_cost);
+      EXPECT_NEAR(res.cost, c.cost, 1e-12) << "wait_cost " << c.wait_cost;
+      ASSERT_EQ(res.path.size(), c.steps) << "wait_cost " << c.wait_cost;
+      EXPECT_EQ(res.path[1].cell, c.second) << "wait_cost " << c.wait_cost;
+    }
+  }
+}
+
+// A wait costs wait_cost: a robot held at its start for 3 ticks by an
+// obstacle in the only way out pays 3 wait_cost on top of the length.
+TEST(TimedPlannersWaitCost, WaitsAreCharged) {
+  Grid g(4, 1);
+  const Forecast f = exact_forecast({{{1, 0}, {1, 0}, {1, 0}, {1, 0}, {3, 0}}}, 4);
+  RiskMap r;
+  TimedRisk(Params(timed_params(4, "last"))).build(g, f, r);
+  const PlanRequest req{{0, 0}, {2, 0}, 0};
+  for (const double wc : {0.0, 0.25, 1.0, 7.0}) {
+    SpaceTimeAStar st(wc);
+    Sipp sipp(wc);
+    for (Planner* p : {static_cast<Planner*>(&st), static_cast<Planner*>(&sipp)}) {
+      PlanResult res;
+      p->solve(req, r, {}, res);
+      expect_valid_timed(r, req, res, wc);
+      ASSERT_EQ(res.path.size(), 6u);  // (1, 0) is free from tick 4 on
+      EXPECT_NEAR(res.cost, 2.0 + 3 * wc, 1e-12) << wc;
+    }
   }
 }
 
@@ -186,7 +246,7 @@ TEST_F(TimedPlanners, WithoutDynamicObstaclesSpaceTimeEqualsAStar) {
   RiskMap r;
   int found = 0;
   for (int k = 0; k < 200; ++k) {
-    Grid g(20, 14);
+    Grid g(20, 14, k % 2 ? Connectivity::eight : Connectivity::four);
     for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), b(rng));
     const Cell s{0, 0}, t{19, 13};
     g.set_blocked(s, false);
@@ -200,8 +260,8 @@ TEST_F(TimedPlanners, WithoutDynamicObstaclesSpaceTimeEqualsAStar) {
     ASSERT_EQ(a.status, d.status) << k;
     if (a.status != PlanStatus::found) continue;
     ++found;
-    EXPECT_EQ(a.cost, c.cost) << k;
-    EXPECT_EQ(a.cost, d.cost) << k;
+    EXPECT_NEAR(a.cost, c.cost, 1e-9) << k;
+    EXPECT_NEAR(a.cost, d.cost, 1e-9) << k;
     EXPECT_EQ(c.path.size(), a.path.size()) << "no waits without obstacles";
   }
   EXPECT_GT(found, 50);
@@ -209,13 +269,16 @@ TEST_F(TimedPlanners, WithoutDynamicObstaclesSpaceTimeEqualsAStar) {
 
 // Seeded random timed instances: random static cells, obstacles moving along
 // a row or a column (bouncing at the border), 4- and 8-connected, both
-// beyond-horizon readings. SIPP's arrival tick equals space-time A*'s.
+// beyond-horizon readings, wait costs 0, 0.25, 1 and 3. SIPP's cost equals
+// space-time A*'s (both optimal for length + wait_cost per tick waited).
 TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
   Rng rng(77);
   boost::random::bernoulli_distribution<double> coin(0.5), static_cell(0.15);
-  boost::random::uniform_int_distribution<int> size(6, 14), count(1, 10), hor(0, 12), speed(1, 2);
+  boost::random::uniform_int_distribution<int> size(6, 14), count(1, 10), hor(0, 12), speed(1, 2),
+      pick(0, 3);
+  const double wait_costs[] = {0.0, 0.25, 1.0, 3.0};
   RiskMap r;
-  int found = 0, none = 0;
+  int found = 0, none = 0, waited = 0;
   long long exp_st = 0, exp_sipp = 0;
   for (int k = 0; k < 400; ++k) {
     const int w = size(rng), h = size(rng);
@@ -244,9 +307,16 @@ TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
     const Forecast f = exact_forecast(tracks, horizon);
     TimedRisk(Params(timed_params(horizon, coin(rng) ? "last" : "snapshot"))).build(g, f, r);
     const PlanRequest req{s, t, 3};
+    const double wc = wait_costs[pick(rng)];
+    SpaceTimeAStar st_k(wc);
+    Sipp sipp_k(wc);
+    // The fixture's planners (wait_cost 1, memory reused over all 400
+    // instances) must give the same cost as fresh ones.
+    Planner& pa = wc == 1.0 ? static_cast<Planner&>(st) : st_k;
+    Planner& pb = wc == 1.0 ? static_cast<Planner&>(sipp) : sipp_k;
     PlanResult a, b;
-    st.solve(req, r, {}, a);
-    sipp.solve(req, r, {}, b);
+    pa.solve(req, r, {}, a);
+    pb.solve(req, r, {}, b);
     ASSERT_EQ(a.status, b.status) << "instance " << k;
     if (a.status != PlanStatus::found) {
       EXPECT_EQ(a.status, PlanStatus::no_path);
@@ -254,18 +324,25 @@ TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
       continue;
     }
     ++found;
-    ASSERT_EQ(a.path.size(), b.path.size()) << "instance " << k;
-    expect_valid_timed(r, req, a);
-    expect_valid_timed(r, req, b);
+    EXPECT_NEAR(a.cost, b.cost, 1e-9) << "instance " << k << ", wait_cost " << wc;
+    expect_valid_timed(r, req, a, wc);
+    expect_valid_timed(r, req, b, wc);
+    for (size_t j = 1; j < a.path.size(); ++j)
+      if (a.path[j].cell == a.path[j - 1].cell) {
+        ++waited;
+        break;
+      }
     exp_st += a.stats.expansions;
     exp_sipp += b.stats.expansions;
   }
   EXPECT_GT(found, 150);
   EXPECT_GT(none, 0);
+  EXPECT_GT(waited, 10);  // the instances do make the planners wait
   EXPECT_LT(exp_sipp, exp_st);
   std::printf(
-      "400 instances: %d found, %d without a path; expansions: space-time A* %lld, SIPP %lld\n",
-      found, none, exp_st, exp_sipp);
+      "400 instances: %d found (%d with waits), %d without a path; expansions: space-time A* "
+      "%lld, SIPP %lld\n",
+      found, waited, none, exp_st, exp_sipp);
 }
 
 }  // namespace
