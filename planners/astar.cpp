@@ -222,11 +222,7 @@ void AStar::purge(std::uint32_t gen) {
   // they are popped does not depend on the heap's shape.
   Entry8* const h = heap_.data();
   const size_t cap = heap_.size();
-  auto live = [&](const Entry8& e) {
-    const Node8& nd = nodes8_[static_cast<size_t>(e.index)];
-    const auto tag = static_cast<std::uint32_t>(nd.info >> 32);
-    return (tag >> 4) == gen && !(tag & kClosed) && nd.g == e.g;
-  };
+  auto live = [&](const Entry8& e) { return this->live(e, gen); };
   size_t k = 0;
   for (size_t j = 0; j < heap_size_; ++j)
     if (live(h[j])) h[k++] = h[j];
@@ -239,6 +235,33 @@ void AStar::purge(std::uint32_t gen) {
   stack_size_ = cap - top;
 }
 
+bool AStar::live(const Entry8& e, std::uint32_t gen) const {
+  const Node8& nd = nodes8_[static_cast<size_t>(e.index)];
+  const auto tag = static_cast<std::uint32_t>(nd.info >> 32);
+  return (tag >> 4) == gen && !(tag & kClosed) && nd.g == e.g;
+}
+
+void AStar::purge_lists(std::uint32_t gen) {
+  auto set_next = [](Listed8& l, std::uint32_t next) { l.link = (l.link & ~kLow32) | next; };
+  for (auto& head : head_) {
+    std::uint32_t prev = kNil;
+    for (std::uint32_t slot = head; slot != kNil;) {
+      Listed8& l = pool_[slot];
+      const auto next = static_cast<std::uint32_t>(l.link);
+      if (live({l.f, l.g, l.link >> 32}, gen)) {
+        prev = slot;
+      } else {
+        if (prev == kNil) head = next;
+        else set_next(pool_[prev], next);
+        set_next(l, free_);
+        free_ = slot;
+        --listed_;
+      }
+      slot = next;
+    }
+  }
+}
+
 PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                          const Stopwatch& clock, PlanResult& out) {
   const Grid& grid = risk.grid();
@@ -246,6 +269,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   if (nodes8_.size() != static_cast<size_t>(n)) {
     nodes8_.assign(static_cast<size_t>(n), Node8{0.0, 0});
     heap_.assign(2 * static_cast<size_t>(n) + 1, Entry8{0.0, 0.0, 0});
+    pool_.assign(static_cast<size_t>(n) + 1, Listed8{0.0, 0.0, 0});
   }
   const std::uint32_t gen = next_generation();
   const std::uint64_t open = static_cast<std::uint64_t>(gen << 4) << 32;
@@ -253,6 +277,12 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   Entry8* const buf = heap_.data();
   const size_t cap = heap_.size();
   heap_size_ = stack_size_ = 0;
+  for (auto& head : head_) head = kNil;
+  free_ = kNil;
+  bump_ = 0;
+  listed_ = 0;
+  Listed8* const pool = pool_.data();
+  auto key_of = [](double f) { return static_cast<std::int64_t>(f * kKeyScale); };
 
   const int gx = req.goal.x, gy = req.goal.y;
   const int s = grid.index(req.start), goal = grid.index(req.goal);
@@ -265,16 +295,57 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   // and the heap's root, so the order is exactly one heap's. Along ties in f
   // the node expanded next is usually the last one pushed and never enters
   // the heap.
+  //
+  // Behind the heap, a bucket queue (Dial's, as for 4 connections): an entry
+  // for the heap whose key floor(f * kKeyScale) exceeds the heap's key cur_
+  // waits instead in the linked list of its key (mod kBuckets), unsorted.
+  // The key is monotone in f, so every listed entry comes after every heap
+  // entry; when the heap runs dry, cur_ advances to the next non-empty list,
+  // whose live entries move into the heap. A successor's f exceeds the popped
+  // f by at most 2 sqrt 2 (consistent heuristic), and the popped entry's key
+  // is at most cur_, so listed keys stay in (cur_, cur_ + kBuckets).
+  // The heap thus holds one bucket (f within 1 / kKeyScale) and stays small.
   auto push = [&](const Entry8& en) {
-    if (heap_size_ + stack_size_ == cap) purge(gen);
     if (stack_size_ == 0 || before(en, buf[cap - stack_size_])) {
+      if (heap_size_ + stack_size_ == cap) purge(gen);
       buf[cap - ++stack_size_] = en;
-    } else {
+      return;
+    }
+    const std::int64_t key = key_of(en.f);
+    if (key <= cur_) {
+      if (heap_size_ + stack_size_ == cap) purge(gen);
       heap_push(en);
+      return;
+    }
+    std::uint32_t slot = free_;
+    if (slot == kNil && bump_ == pool_.size()) purge_lists(gen), slot = free_;
+    if (slot != kNil) free_ = static_cast<std::uint32_t>(pool[slot].link);
+    else slot = bump_++;
+    std::uint32_t& head = head_[key & (kBuckets - 1)];
+    pool[slot] = {en.f, en.g, en.index << 32 | head};
+    head = slot;
+    ++listed_;
+  };
+  // Moves the next non-empty list's live entries into the (empty) heap.
+  auto refill = [&]() {
+    while (heap_size_ == 0 && listed_ > 0) {
+      std::uint32_t& head = head_[++cur_ & (kBuckets - 1)];
+      for (std::uint32_t slot = head; slot != kNil;) {
+        Listed8& l = pool[slot];
+        const auto next = static_cast<std::uint32_t>(l.link);
+        const Entry8 en{l.f, l.g, l.link >> 32};
+        if (live(en, gen)) heap_push(en);
+        l.link = (l.link & ~kLow32) | free_;
+        free_ = slot;
+        --listed_;
+        slot = next;
+      }
+      head = kNil;
     }
   };
-  push({octile(std::abs(req.start.x - gx), std::abs(req.start.y - gy)), 0.0,
-        static_cast<std::uint64_t>(s)});
+  const double f0 = octile(std::abs(req.start.x - gx), std::abs(req.start.y - gy));
+  cur_ = key_of(f0);
+  push({f0, 0.0, static_cast<std::uint64_t>(s)});
   const RowOf row_of = row_of_;
   const long long max_exp = limit.max_expansions;
   const bool timed_limit = limit.max_time_ms > 0.0;
@@ -285,10 +356,14 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     return st;
   };
 
-  while (stack_size_ > 0 || heap_size_ > 0) {
+  for (;;) {
+    if (heap_size_ == 0) refill();
+    if (stack_size_ == 0 && heap_size_ == 0) break;
     Entry8 e;
     if (stack_size_ > 0 && (heap_size_ == 0 || before(buf[cap - stack_size_], buf[0]))) {
       e = buf[cap - stack_size_--];
+      // Heap and lists empty: the popped key may exceed cur_; move cur_ up to it.
+      if (heap_size_ == 0) cur_ = std::max(cur_, key_of(e.f));
     } else {
       e = heap_pop();
     }

@@ -110,6 +110,18 @@ class AStar final : public Planner {
   Entry8 heap_pop();
   void sift_down(size_t i, const Entry8& e);  // places e at or below slot i
   void purge(std::uint32_t gen);  // drops superseded entries from heap and stack
+  bool live(const Entry8& e, std::uint32_t gen) const;  // open cell, entry's g is the cell's g
+  void purge_lists(std::uint32_t gen);  // drops superseded entries from the bucket lists
+
+  // 8-connected bucket lists: entry of a singly linked list (pool slot).
+  struct Listed8 {
+    double f;
+    double g;
+    std::uint64_t link;  // index << 32 | next slot
+  };
+  static constexpr std::uint32_t kNil = 0xFFFFFFFFu;
+  static constexpr double kKeyScale = 16.0;  // buckets per unit of f
+  static constexpr std::int64_t kBuckets = 64;  // > 2 sqrt 2 * kKeyScale + 2, power of 2
 
   int width_ = 0;
   int cells_ = 0;
@@ -120,6 +132,11 @@ class AStar final : public Planner {
   std::vector<Node8> nodes8_;
   std::vector<Entry8> heap_;  // 8-connected open list: heap at the front, stack at the back
   size_t heap_size_ = 0, stack_size_ = 0;
+  std::vector<Listed8> pool_;  // bucket list entries; free slots chained from free_
+  std::uint32_t free_ = kNil, bump_ = 0;
+  std::uint32_t head_[kBuckets] = {};
+  std::int64_t cur_ = 0;  // key of the heap's bucket: floor(f * kKeyScale)
+  size_t listed_ = 0;  // entries in the bucket lists
 };
 
 }  // namespace foresight::planners
