@@ -41,6 +41,12 @@
 // a better g or a closed cell are skipped on pop, and all dropped at once
 // (heap rebuilt, stack compacted in order) when the buffer is full; live
 // entries are at most one per open cell, so the buffer never overflows.
+// Behind the heap sits a bucket queue keyed on floor(f * kKeyScale): an
+// entry for the heap with a key above the heap's key waits unsorted in its
+// key's list (linked through a pool of n + 1 slots, purged when full), and
+// a list moves into the heap when the heap runs dry. The key is monotone in
+// f, so this keeps the exact (f, g, index) order; the heap holds one bucket
+// instead of the whole frontier.
 //
 // Memory: one flat node array per connectivity indexed by cell, each node
 // tagged with a generation stamp (no clearing between calls), holding g, a
@@ -120,8 +126,8 @@ class AStar final : public Planner {
     std::uint64_t link;  // index << 32 | next slot
   };
   static constexpr std::uint32_t kNil = 0xFFFFFFFFu;
-  static constexpr double kKeyScale = 16.0;  // buckets per unit of f
-  static constexpr std::int64_t kBuckets = 64;  // > 2 sqrt 2 * kKeyScale + 2, power of 2
+  static constexpr double kKeyScale = 64.0;  // buckets per unit of f
+  static constexpr std::int64_t kBuckets = 256;  // > 2 sqrt 2 * kKeyScale + 2, power of 2
 
   int width_ = 0;
   int cells_ = 0;
