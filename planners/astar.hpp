@@ -41,6 +41,12 @@
 // a better g or a closed cell are skipped on pop, and all dropped at once
 // (heap rebuilt, stack compacted in order) when the buffer is full; live
 // entries are at most one per open cell, so the buffer never overflows.
+// Behind the heap sits a bucket queue keyed on floor(f * kKeyScale): an
+// entry for the heap with a key above the heap's key waits unsorted in its
+// key's list (linked through a pool of n + 1 slots, purged when full), and
+// a list moves into the heap when the heap runs dry. The key is monotone in
+// f, so this keeps the exact (f, g, index) order; the heap holds one bucket
+// instead of the whole frontier.
 //
 // Memory: one flat node array per connectivity indexed by cell, each node
 // tagged with a generation stamp (no clearing between calls), holding g, a
@@ -110,6 +116,18 @@ class AStar final : public Planner {
   Entry8 heap_pop();
   void sift_down(size_t i, const Entry8& e);  // places e at or below slot i
   void purge(std::uint32_t gen);  // drops superseded entries from heap and stack
+  bool live(const Entry8& e, std::uint32_t gen) const;  // open cell, entry's g is the cell's g
+  void purge_lists(std::uint32_t gen);  // drops superseded entries from the bucket lists
+
+  // 8-connected bucket lists: entry of a singly linked list (pool slot).
+  struct Listed8 {
+    double f;
+    double g;
+    std::uint64_t link;  // index << 32 | next slot
+  };
+  static constexpr std::uint32_t kNil = 0xFFFFFFFFu;
+  static constexpr double kKeyScale = 64.0;  // buckets per unit of f
+  static constexpr std::int64_t kBuckets = 256;  // > 2 sqrt 2 * kKeyScale + 2, power of 2
 
   int width_ = 0;
   int cells_ = 0;
@@ -120,6 +138,11 @@ class AStar final : public Planner {
   std::vector<Node8> nodes8_;
   std::vector<Entry8> heap_;  // 8-connected open list: heap at the front, stack at the back
   size_t heap_size_ = 0, stack_size_ = 0;
+  std::vector<Listed8> pool_;  // bucket list entries; free slots chained from free_
+  std::uint32_t free_ = kNil, bump_ = 0;
+  std::uint32_t head_[kBuckets] = {};
+  std::int64_t cur_ = 0;  // key of the heap's bucket: floor(f * kKeyScale)
+  size_t listed_ = 0;  // entries in the bucket lists
 };
 
 }  // namespace foresight::planners
