@@ -61,16 +61,12 @@ std::uint32_t AStar::next_generation() {
 void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                   PlanResult& out) {
   Stopwatch clock;
-  out.path.clear();
-  out.cost = 0.0;
-  out.stats = {};
   const Grid& grid = risk.grid();
   auto finish = [&](PlanStatus s) {
     out.status = s;
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return finish(PlanStatus::invalid_start);
-  if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
+  if (const auto s = screen_request(req, grid, out)) return finish(*s);
 
   if (grid.width() != width_ || grid.size() != cells_) {  // new size: forget all memory
     width_ = grid.width();

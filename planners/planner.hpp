@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,25 @@ struct PlannerCapabilities {
   bool anytime = false;
   bool continuous = false;
 };
+
+/// The opening the grid planners' solve() share: clears `out` (keeping its
+/// capacity) and screens the request. Returns the final status when no search
+/// is needed: invalid_start or invalid_goal (outside the grid or on a static
+/// cell), or found with the one-step path [start at t0] when start = goal;
+/// nullopt when the planner must search.
+inline std::optional<PlanStatus> screen_request(const PlanRequest& req, const Grid& grid,
+                                                PlanResult& out) {
+  out.path.clear();
+  out.cost = 0.0;
+  out.stats = {};
+  if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return PlanStatus::invalid_start;
+  if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return PlanStatus::invalid_goal;
+  if (req.start == req.goal) {
+    out.path.push_back({req.start, req.t0});
+    return PlanStatus::found;
+  }
+  return std::nullopt;
+}
 
 class Planner {
  public:

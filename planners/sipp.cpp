@@ -68,21 +68,12 @@ bool Sipp::insert(int state, int t, double c, int parent) {
 void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                  PlanResult& out) {
   Stopwatch clock;
-  out.path.clear();
-  out.cost = 0.0;
-  out.stats = {};
   const Grid& grid = risk.grid();
   auto finish = [&](PlanStatus s) {
     out.status = s;
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start))
-    return finish(PlanStatus::invalid_start);
-  if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
-  if (req.start == req.goal) {
-    out.path.push_back({req.start, req.t0});
-    return finish(PlanStatus::found);
-  }
+  if (const auto s = screen_request(req, grid, out)) return finish(*s);
   const int n = grid.size(), w = grid.width();
   if (stamp_.size() != static_cast<size_t>(n)) {
     stamp_.assign(static_cast<size_t>(n), 0);

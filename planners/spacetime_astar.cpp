@@ -31,21 +31,12 @@ int free_from(const RiskMap& risk, int cell) {
 void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                            PlanResult& out) {
   Stopwatch clock;
-  out.path.clear();
-  out.cost = 0.0;
-  out.stats = {};
   const Grid& grid = risk.grid();
   auto finish = [&](PlanStatus s) {
     out.status = s;
     out.stats.time_ms = clock.elapsed_ms();
   };
-  if (!grid.in_bounds(req.start) || grid.blocked(req.start))
-    return finish(PlanStatus::invalid_start);
-  if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return finish(PlanStatus::invalid_goal);
-  if (req.start == req.goal) {
-    out.path.push_back({req.start, req.t0});
-    return finish(PlanStatus::found);
-  }
+  if (const auto s = screen_request(req, grid, out)) return finish(*s);
   const int n = grid.size(), w = grid.width();
   const int last = risk.layers() - 1;
   const size_t states = static_cast<size_t>(n) * static_cast<size_t>(last + 1);
