@@ -24,6 +24,7 @@ ParamSpecs study_params() {
       param::string("name", "pedestrians", "study name"),
       param::string("description", "", "free text"),
       param::choice("kind", "pedestrians", {"pedestrians"}, "filters on recorded pedestrian tracks"),
+      param::integer("seed", 1, 0, 9.2e18, "seed of the particle filters' streams"),
       param::integer("observed", 8, 2, 1000, "observed positions per window"),
       param::integer("predicted", 12, 1, 1000, "predicted positions per window"),
       param::integer("stride", 1, 1, 1000000, "row steps between window starts"),
@@ -113,6 +114,7 @@ PedestrianSpec load_pedestrians(const std::string& file, const json& doc, const 
   spec.observed = t["observed"];
   spec.predicted = t["predicted"];
   spec.stride = t["stride"];
+  spec.seed = t["seed"].get<std::uint64_t>();
   const std::filesystem::path base = std::filesystem::path(file).parent_path();
   for (size_t i = 0; i < scenes.size(); ++i) {
     const Location at = root.child("scenes").child(i);
@@ -185,7 +187,8 @@ std::vector<PedestrianScore> run_pedestrians(const PedestrianSpec& spec, int job
             for (int k = 1; k <= pred; ++k) means[size_t(k - 1)] = w[obs - 1] + k * v;
           } else {
             estimators::FilterContext c;
-            c.seed = derive_seed(1, static_cast<std::uint64_t>(s), t * 100000 + first, "pedestrians");
+            c.seed = derive_seed(spec.seed, static_cast<std::uint64_t>(s), t * 100000 + first,
+                                 "pedestrians");
             const Params p(spec.estimators[size_t(f)]);
             filter = estimators::make_filter(spec.estimators[size_t(f)]["type"], p, c);
             filter->start(w[0]);

@@ -12,6 +12,7 @@
 // a new track.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@ struct PedestrianScene {
 struct PedestrianSpec {
   std::string file, name, description;
   int observed = 8, predicted = 12, stride = 1;
+  std::uint64_t seed = 1;
   std::vector<PedestrianScene> scenes;
   std::vector<std::string> filters;  // labels; the baseline is not among them
   std::vector<json> estimators;      // resolved, cv and position unless given

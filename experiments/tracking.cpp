@@ -103,10 +103,11 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run) {
     const double lo = s.at("turn_min"), hi = s.at("turn_max");
     omega = (lo + (hi - lo) * u01(rng)) * (u01(rng) < 0.5 ? -1.0 : 1.0);
   }
+  const double q = s.at("q");
   const estimators::Mat4 L =
-      Eigen::LLT<estimators::Mat4>(estimators::white_noise_acceleration(s.at("q"), dt) +
-                                   1e-300 * estimators::Mat4::Identity())
-          .matrixL();
+      q > 0.0 ? estimators::Mat4(
+                    Eigen::LLT<estimators::Mat4>(estimators::white_noise_acceleration(q, dt)).matrixL())
+              : estimators::Mat4::Zero();
   const estimators::CtModel ct{0.0, 0.0};
   estimators::RangeBearingMeasurement rb;
   rb.sensor = Vec2(s.at("sensor_x").get<double>(), s.at("sensor_y").get<double>());
