@@ -46,30 +46,35 @@ class SnapshotRisk final : public RiskModel {
   void build(const Grid& grid, const Forecast& f, RiskMap& out) const override;
 };
 
+/// The gate parameters every forecast-reading model declares (register.cpp,
+/// gate_params): horizon H, gamma = chi2_2dof(gate_probability), max_radius.
+struct Gate {
+  explicit Gate(const Params& p);
+  int horizon;
+  double gamma;
+  int max_radius;
+};
+
 class SweptRisk final : public RiskModel {
  public:
   explicit SweptRisk(const Params& p);
-  int horizon() const override { return horizon_; }
+  int horizon() const override { return g_.horizon; }
   bool timed() const override { return false; }
   void build(const Grid& grid, const Forecast& f, RiskMap& out) const override;
 
  private:
-  int horizon_;
-  double gamma_;
-  int max_radius_;
+  Gate g_;
 };
 
 class ArrivalTimeRisk final : public RiskModel {
  public:
   explicit ArrivalTimeRisk(const Params& p);
-  int horizon() const override { return horizon_; }
+  int horizon() const override { return g_.horizon; }
   bool timed() const override { return true; }
   void build(const Grid& grid, const Forecast& f, RiskMap& out) const override;
 
  private:
-  int horizon_;
-  double gamma_;
-  int max_radius_;
+  Gate g_;
   bool swap_guard_;
   bool beyond_last_;
 };
@@ -83,14 +88,12 @@ inline bool move_allowed(const RiskMap& r, int a, int b, int k) {
 class TimedRisk final : public RiskModel {
  public:
   explicit TimedRisk(const Params& p);
-  int horizon() const override { return horizon_; }
+  int horizon() const override { return g_.horizon; }
   bool timed() const override { return true; }
   void build(const Grid& grid, const Forecast& f, RiskMap& out) const override;
 
  private:
-  int horizon_;
-  double gamma_;
-  int max_radius_;
+  Gate g_;
   bool beyond_snapshot_;
 };
 
