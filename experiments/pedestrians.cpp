@@ -160,12 +160,14 @@ std::vector<PedestrianScore> run_pedestrians(const PedestrianSpec& spec, int job
     RecordHeader h;
     h.name = spec.name;
     h.file = spec.file;
+    h.seed = spec.seed;
     h.source = spec.source;
     for (size_t s = 0; s < spec.scenes.size(); ++s)
       h.configs.push_back({int(s), spec.scenes[s].label, json::object(),
-                           {{"file", spec.scenes[s].file}, {"dt", spec.scenes[s].dt}}});
+                           {{"file", spec.scenes[s].file}, {"dt", spec.scenes[s].dt},
+                            {"filters", spec.estimators}}});
     h.methods = spec.filters;
-    h.digest = std::to_string(hash_name(spec.source.dump()));
+    h.set_digest();
     recorder = std::make_unique<Recorder>(db, h, command);
   }
   const int obs = spec.observed, pred = spec.predicted;

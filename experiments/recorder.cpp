@@ -45,7 +45,7 @@ CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL,
   PRIMARY KEY (scene, filter));
 )sql";
 
-RecordHeader header_of(const ExperimentSpec& spec) {
+RecordHeader header_of(const ExperimentSpec& spec) {  // its digest is spec.digest, computed alike
   RecordHeader h;
   h.name = spec.name;
   h.file = spec.file;
@@ -75,6 +75,12 @@ void Recorder::exec(const char* sql) {
     sqlite3_free(err);
     throw std::runtime_error("sqlite: " + msg);
   }
+}
+
+void RecordHeader::set_digest() {
+  json all = json::array();
+  for (const auto& c : configs) all.push_back(c.resolved);
+  digest = config_digest(seed, trials, all);
 }
 
 Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command)

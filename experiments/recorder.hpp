@@ -42,6 +42,8 @@ struct RecordHeader {
   };
   std::vector<Config> configs;
   std::vector<std::string> methods;
+  /// digest = config_digest(seed, trials, every config's resolved object).
+  void set_digest();
 };
 
 class Recorder {

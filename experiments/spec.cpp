@@ -442,11 +442,15 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
 
   json all = json::array();
   for (const auto& c : spec.configs) all.push_back(c.resolved);
-  const std::string text = json{{"seed", spec.seed}, {"trials", spec.trials}, {"configs", all}}.dump();
+  spec.digest = config_digest(spec.seed, spec.trials, all);
+  return spec;
+}
+
+std::string config_digest(std::uint64_t seed, int trials, const json& resolved_configs) {
+  const std::string text = json{{"seed", seed}, {"trials", trials}, {"configs", resolved_configs}}.dump();
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash_name(text)));
-  spec.digest = hex;
-  return spec;
+  return hex;
 }
 
 void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {

@@ -69,6 +69,10 @@ struct Overrides {
 /// Reads a JSON file; malformed JSON is an InputError at FILE:LINE:COL.
 json read_json_file(const std::string& file);
 
+/// The digest of a run's resolved configurations (for resume checks): a hash of
+/// {seed, trials, configs}, 16 hex digits.
+std::string config_digest(std::uint64_t seed, int trials, const json& resolved_configs);
+
 /// Applies one --set "/json/pointer=value" to `doc` (a bare word is a string). Throws InputError.
 void apply_set(json& doc, const std::string& set);
 

@@ -373,7 +373,7 @@ std::vector<TrackingRun> run_tracking_study(const TrackingSpec& spec, int jobs,
       h.configs.push_back({int(s), spec.scenarios[s].label, json::object(), resolved});
     }
     h.methods = spec.filters;
-    h.digest = std::to_string(hash_name(json(h.configs.size()).dump() + spec.source.dump()));
+    h.set_digest();
     recorder = std::make_unique<Recorder>(db, h, command);
   }
   const long long total = static_cast<long long>(pairs.size()) * spec.trials;
