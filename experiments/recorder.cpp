@@ -272,4 +272,41 @@ std::vector<TrialResult> read_trials(const std::string& path) {
   return out;
 }
 
+ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& plugins) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    throw InputError(path, "cannot open the results database");
+  }
+  sqlite3_stmt* st = nullptr;
+  std::string file, source, digest;
+  bool found = false;
+  if (sqlite3_prepare_v2(db, "SELECT file, spec_json, digest FROM experiment WHERE id = 1", -1, &st,
+                         nullptr) == SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW) {
+    auto text = [&](int c) {
+      const unsigned char* t = sqlite3_column_text(st, c);
+      return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+    };
+    file = text(0);
+    source = text(1);
+    digest = text(2);
+    found = true;
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  if (!found) throw InputError(path, "not a foresight results database (no experiment row)");
+  json doc = json::parse(source, nullptr, false);
+  if (doc.is_discarded() || !doc.is_object())
+    throw InputError(path, "the recorded experiment is not a JSON object");
+  if (doc.contains("kind"))
+    throw InputError(path, "a " + doc["kind"].dump() + " study, not a planning experiment");
+  ExperimentSpec spec = load_experiment(file, std::move(doc), Overrides{}, plugins);
+  if (spec.digest != digest)
+    throw InputError(path, "the recorded experiment no longer resolves to what was run (digest " +
+                               spec.digest + ", recorded " + digest +
+                               "): a plugin default or a file it reads has changed");
+  return spec;
+}
+
 }  // namespace foresight::experiments

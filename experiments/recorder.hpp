@@ -73,6 +73,13 @@ class Recorder {
 /// Reads every trial row of a results database (for tests and reports).
 std::vector<TrialResult> read_trials(const std::string& path);
 
+/// The experiment a results database was made from, loaded again from its
+/// recorded source (its `file` names the directory that relative map paths
+/// start from). Throws InputError when the database is not a planning
+/// experiment's, or when the experiment no longer resolves to the recorded
+/// digest (a changed default or map file).
+ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& plugins);
+
 /// The program version recorded with results: "0.1.0 (git describe)".
 std::string version_string();
 std::string host_string();

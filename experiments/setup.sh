@@ -1,7 +1,9 @@
 #!/bin/sh
 # Installs what foresight needs on Debian 12 (when run as root), then
 # configures and builds a Release tree in build/. Used by
-# experiments/reproduce.sh and tests/run.sh; safe to run again.
+# experiments/reproduce.sh and tests/run.sh (which adds the test-only
+# packages of tests/packages.txt through FORESIGHT_EXTRA_PACKAGES); safe to
+# run again.
 set -eu
 cd "$(dirname "$0")/.."
 
@@ -10,7 +12,7 @@ libeigen3-dev nlohmann-json3-dev libboost-dev libboost-program-options-dev \
 libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev \
 libompl-dev libfcl-dev libboost-serialization-dev libboost-filesystem-dev \
 libboost-system-dev libode-dev \
-libyaml-cpp-dev libpng-dev"
+libyaml-cpp-dev libpng-dev ${FORESIGHT_EXTRA_PACKAGES:-}"
 
 missing=""
 for p in $PACKAGES; do

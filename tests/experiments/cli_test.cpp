@@ -188,3 +188,19 @@ TEST(Cli, DocsReferenceMatchesTheRegistry) {
 }
 
 }  // namespace
+
+TEST(Cli, RecordedExperimentLoadsAgainWithTheSameDigest) {
+  const auto dir = fresh_dir("recorded");
+  const auto out = dir / "out";
+  const auto r = run_cli("run '" + kTiny + "' --out '" + out.string() + "' --jobs 1 --trials 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  foresight::experiments::Plugins plugins;
+  foresight::experiments::register_builtin(plugins);
+  const auto spec = foresight::experiments::load_recorded_experiment((out / "results.db").string(), plugins);
+  const json s = json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(spec.digest, s["digest"].get<std::string>());
+  EXPECT_EQ(spec.trials, 2);  // the --trials override is part of the record
+  EXPECT_EQ(spec.configs.size(), 2u);
+  EXPECT_THROW(foresight::experiments::load_recorded_experiment((dir / "none.db").string(), plugins),
+               foresight::InputError);
+}
