@@ -4,10 +4,16 @@
 // 1927): with p = k/n and z = 1.96,
 //   centre = (p + z^2/2n) / (1 + z^2/n),
 //   half   = z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n).
-// Means carry a normal-approximation 95 % interval, mean +/- 1.96 s / sqrt(n)
-// (bootstrap intervals and paired tests belong to the statistics issue).
-// Planning times are per planning call over all calls of the group; path
-// length over successful trials. Keys follow DESIGN.md §4.
+// Means carry a seeded percentile-bootstrap 95 % interval (`M_ci95`, trials
+// resampled, B = 2000, seed derived from (experiment seed, configuration,
+// method)), and path length also its normal-approximation half-width
+// 1.96 s / sqrt(n) (`path_length_ci95_half`). Every pair of methods of a
+// configuration is compared on the same trials (`comparisons`: McNemar for
+// failure, Wilcoxon signed-rank for planning time per call and path length,
+// Holm-adjusted per metric across the experiment); experiments/statistics.hpp
+// has the formulas. Planning times are per planning call over all calls of
+// the group; path length over successful trials. Keys follow DESIGN.md §4
+// and docs/experiments.md, "Statistics".
 #pragma once
 
 #include <algorithm>
@@ -16,6 +22,7 @@
 #include <vector>
 
 #include "experiments/spec.hpp"
+#include "experiments/statistics.hpp"
 #include "experiments/trial.hpp"
 
 namespace foresight::experiments {
@@ -52,8 +59,11 @@ json number_or_null(double v);
 /// Median of `v` (reorders it); NaN when empty.
 double median(std::vector<float>& v);
 
-/// Wilson score interval for k successes in n trials, 95 %.
-std::pair<double, double> wilson95(long long k, long long n);
+/// Bootstrap replicates per interval.
+constexpr int kBootstrapReplicates = 2000;
+
+/// The mean metrics that carry a bootstrap interval `M_ci95` in each group.
+const std::vector<std::string>& bootstrap_metrics();
 
 /// summary.json: experiment, seed, version, groups (DESIGN.md §4).
 json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& results);

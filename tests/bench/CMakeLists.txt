@@ -4,7 +4,7 @@
 find_package(benchmark REQUIRED)
 
 add_executable(foresight_bench astar_bench.cpp planning_step_bench.cpp grid_planners_bench.cpp scen_bench.cpp
-               ompl_bench.cpp filter_bench.cpp)
+               ompl_bench.cpp filter_bench.cpp summary_bench.cpp)
 target_link_libraries(foresight_bench PRIVATE foresight::experiments benchmark::benchmark_main
                       foresight_warnings)
 target_compile_definitions(foresight_bench PRIVATE FORESIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
