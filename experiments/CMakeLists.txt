@@ -1,4 +1,4 @@
-add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp track.cpp tracking.cpp
+add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp track.cpp tracking.cpp
             pedestrians.cpp tools.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments

@@ -171,9 +171,12 @@ std::string reference_markdown(const Plugins& plugins) {
   md += "| `methods` | list | (required) | non-empty | the methods compared in every trial |\n";
   md += "| `zip` | object | none | pointer: list | JSON pointers whose lists move together; `label` names them |\n";
   md += "| `sweep` | object | none | pointer: list | Cartesian product over JSON pointers |\n";
-  md += "| `tables` | list | none | see below | comparison tables printed after the run |\n\n";
+  md += "| `tables` | list | none | see below | comparison tables printed after the run |\n";
+  md += "| `profiles` | object | none | name: profile | named variants chosen with `--profile NAME` |\n\n";
   md += "### `episode`\n\n" + params_table(episode_params()) + "\n";
   md += "### A method (an entry of `methods`)\n\n" + params_table(method_params()) + "\n";
+  md += "### A profile (an entry of `profiles`)\n\n" + params_table(profile_params()) +
+        "| `set` | object | {} | pointer: value | values set before the command line's `--set` |\n\n";
   for (const auto* t : plugins.tables()) {
     md += "### Plugins of kind `" + t->kind() + "`\n\n";
     for (const auto* p : t->plugins())

@@ -13,7 +13,8 @@ namespace foresight::experiments {
 namespace {
 
 // Keys handled outside experiment_params(): sections with their own rules.
-const std::vector<std::string> kSectionKeys = {"episode", "methods", "zip", "sweep", "tables"};
+const std::vector<std::string> kSectionKeys = {"episode", "methods", "zip", "sweep", "tables",
+                                               "profiles"};
 
 std::string dump_short(const json& v) {
   std::string s = v.dump();
@@ -51,6 +52,13 @@ ParamSpecs method_params() {
       param::plugin("risk", "risk", "snapshot", "how the forecast blocks cells"),
       param::plugin("planner", "planner", "astar", "the path planner"),
       param::plugin("replan", "replan", "every_tick", "when to plan again"),
+  };
+}
+
+ParamSpecs profile_params() {
+  return {
+      param::string("description", "", "what the profile is for"),
+      param::integer("trials", 0, 0, 1e7, "trials per configuration; 0 = as in the file"),
   };
 }
 
@@ -193,6 +201,51 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
 
 }  // namespace
 
+void apply_profile(json& doc, const std::string& file, const std::string& name) {
+  const Location root{file, ""};
+  if (!doc.is_object() || !doc.contains("profiles")) {
+    if (!name.empty()) input_error(root.child("profiles"), "no profile '" + name + "': the file declares no profiles");
+    return;
+  }
+  const Location pl = root.child("profiles");
+  const json& ps = doc["profiles"];
+  if (!ps.is_object()) input_error(pl, "expected an object {name: {trials, set}}");
+  json chosen;
+  std::vector<std::string> names;
+  for (auto it = ps.begin(); it != ps.end(); ++it) {
+    const Location here = pl.child(it.key());
+    names.push_back(it.key());
+    if (!it->is_object()) input_error(here, "expected an object {description, trials, set}");
+    json given = *it;
+    json set = given.contains("set") ? given["set"] : json::object();
+    given.erase("set");
+    const json r = resolve_params(profile_params(), given, here, {});
+    if (!set.is_object()) input_error(here.child("set"), "expected an object of /json/pointer: value");
+    for (auto s = set.begin(); s != set.end(); ++s)
+      if (s.key().empty() || s.key()[0] != '/')
+        input_error(here.child("set").child(s.key()),
+                    "a profile's set key is a JSON pointer such as \"/world/width\"");
+    if (it.key() == name) chosen = json{{"trials", r["trials"]}, {"set", set}, {"at", here.pointer}};
+  }
+  if (name.empty()) return;
+  if (chosen.is_null()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    const std::string hint = nearest(name, names);
+    input_error(pl, "no profile '" + name + "'" + (hint.empty() ? "" : " (did you mean '" + hint + "'?)") +
+                        "; declared: " + list);
+  }
+  const Location here{file, chosen["at"].get<std::string>()};
+  for (auto s = chosen["set"].begin(); s != chosen["set"].end(); ++s) {
+    try {
+      set_pointer(doc, s.key(), s.value());
+    } catch (const json::exception& e) {
+      input_error(here.child("set").child(s.key()), std::string("cannot set this pointer: ") + e.what());
+    }
+  }
+  if (chosen["trials"].get<long long>() > 0) doc["trials"] = chosen["trials"];
+}
+
 void apply_set(json& doc, const std::string& set) {
   const auto eq = set.find('=');
   if (set.empty() || set[0] != '/' || eq == std::string::npos)
@@ -263,6 +316,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   spec.file = file;
   const Location root{file, ""};
   if (!doc.is_object()) input_error(root, "an experiment file is a JSON object");
+  apply_profile(doc, file, ov.profile);
   for (const auto& s : ov.sets) apply_set(doc, s);
   if (ov.trials > 0) doc["trials"] = ov.trials;
   spec.source = doc;
@@ -292,6 +346,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   base.erase("zip");
   base.erase("sweep");
   base.erase("tables");
+  base.erase("profiles");
 
   std::vector<size_t> idx(axes.size(), 0);
   for (int ci = 0;; ++ci) {

@@ -4,7 +4,8 @@
 // name, seed, trials, a world, a sensor, an episode section, a list of
 // methods (label + estimator + risk + planner + replan), and optionally
 // `zip` (pointers whose value lists move together), `sweep` (a Cartesian
-// product over JSON pointers) and `tables` (comparison tables to print).
+// product over JSON pointers), `tables` (comparison tables to print) and
+// `profiles` (named shrinkings or variants, chosen with --profile NAME).
 // Every configuration is resolved in full (every default filled in) and
 // validated before anything runs; errors name the file and JSON pointer.
 #pragma once
@@ -60,10 +61,12 @@ struct ExperimentSpec {
   std::string digest;  // hash of the resolved configurations, for resume checks
 };
 
-/// Command-line overrides: --trials and --set /pointer=value.
+/// Command-line overrides: --profile NAME, --trials and --set /pointer=value,
+/// applied in that order (the profile's own trials and sets first).
 struct Overrides {
   int trials = 0;  // 0: as in the file
   std::vector<std::string> sets;
+  std::string profile;  // "": none
 };
 
 /// Reads a JSON file; malformed JSON is an InputError at FILE:LINE:COL.
@@ -72,6 +75,11 @@ json read_json_file(const std::string& file);
 /// The digest of a run's resolved configurations (for resume checks): a hash of
 /// {seed, trials, configs}, 16 hex digits.
 std::string config_digest(std::uint64_t seed, int trials, const json& resolved_configs);
+
+/// Validates every entry of `doc`'s "profiles" ({name: {description, trials,
+/// set: {"/json/pointer": value}}}) and applies the one called `name` ("" =
+/// validate only): its sets, then its trials when > 0. Throws InputError.
+void apply_profile(json& doc, const std::string& file, const std::string& name);
 
 /// Applies one --set "/json/pointer=value" to `doc` (a bare word is a string). Throws InputError.
 void apply_set(json& doc, const std::string& set);
@@ -98,6 +106,7 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins);
 ParamSpecs experiment_params();
 ParamSpecs episode_params();
 ParamSpecs method_params();
+ParamSpecs profile_params();
 
 /// Metrics a table may show (summary.json group keys).
 const std::vector<std::string>& table_metrics();
