@@ -12,6 +12,7 @@
 #include <boost/program_options.hpp>
 
 #include "core/error.hpp"
+#include "experiments/baseline.hpp"
 #include "experiments/plugins.hpp"
 #include "experiments/recorder.hpp"
 #include "experiments/run.hpp"
@@ -31,8 +32,11 @@ namespace {
 
 const char* kUsage =
     "usage: foresight COMMAND ...\n"
-    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
-    "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
+    "  run EXP.json --out DIR [--profile NAME] [--trials N] [--jobs N] [--set /pointer=value]...\n"
+    "      [--force]\n"
+    "  validate EXP.json [--profile NAME] [--trials N] [--set /pointer=value]...\n"
+    "  baseline check BASELINE.json DIR...   (exit 1 when a metric left its interval)\n"
+    "  baseline update BASELINE.json DIR...\n"
     "  list [--json | --markdown]\n"
     "  track --estimator NAME --measurements FILE.csv [--set k=v]... [--predict K] [--dt S]\n"
     "        [--sensor X,Y]\n"
@@ -80,6 +84,7 @@ int cmd_list(const std::vector<std::string>& args, const Plugins& plugins) {
 void experiment_options(po::options_description& opts) {
   opts.add_options()("help,h", "this help")("experiment", po::value<std::string>(),
                                             "experiment file (JSON)")(
+      "profile", po::value<std::string>(), "apply the file's profiles/NAME first (e.g. ci)")(
       "trials", po::value<int>(), "trials per configuration (overrides the file)")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "override a value: /json/pointer=value (repeatable)");
@@ -92,6 +97,7 @@ Overrides overrides_of(const po::variables_map& vm) {
     if (ov.trials < 1) throw InputError("--trials", "expected a positive number of trials");
   }
   if (vm.count("set")) ov.sets = vm["set"].as<std::vector<std::string>>();
+  if (vm.count("profile")) ov.profile = vm["profile"].as<std::string>();
   return ov;
 }
 
@@ -274,6 +280,61 @@ int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
   return 0;
 }
 
+// foresight baseline check|update BASELINE.json DIR...
+int cmd_baseline(const std::vector<std::string>& args) {
+  po::options_description opts("foresight baseline check|update BASELINE.json DIR...");
+  opts.add_options()("help,h", "this help")("action", po::value<std::string>(), "check or update")(
+      "baseline", po::value<std::string>(), "baseline file (JSON)")(
+      "dirs", po::value<std::vector<std::string>>(), "results directories");
+  po::positional_options_description pos;
+  pos.add("action", 1).add("baseline", 1).add("dirs", -1);
+  const po::variables_map vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (!vm.count("action")) throw Usage("baseline: missing check or update");
+  const std::string action = vm["action"].as<std::string>();
+  if (action != "check" && action != "update")
+    throw Usage("baseline: expected check or update, got '" + action + "'");
+  if (!vm.count("baseline")) throw Usage("baseline: missing BASELINE.json");
+  if (!vm.count("dirs")) throw Usage("baseline: missing a results directory");
+  const std::string file = vm["baseline"].as<std::string>();
+  std::vector<json> summaries;
+  std::vector<std::string> wheres;
+  for (const auto& d : vm["dirs"].as<std::vector<std::string>>()) {
+    summaries.push_back(read_run_summary(d));
+    wheres.push_back((fs::path(d) / "summary.json").string());
+  }
+  std::error_code ec;
+  if (action == "update") {
+    const json old = fs::exists(file, ec) ? read_baseline(file) : json();
+    write_file_atomic(file, update_baseline(old, summaries).dump(1) + "\n");
+    std::cout << file << ": " << summaries.size() << " experiment(s) written\n";
+    return 0;
+  }
+  const json baseline = read_baseline(file);
+  long long checked = 0;
+  std::vector<std::string> failures;
+  for (size_t i = 0; i < summaries.size(); ++i) {
+    for (const auto& x : baseline["experiments"])
+      if (x["experiment"] == summaries[i]["experiment"] && x.value("digest", "") != summaries[i].value("digest", ""))
+        std::cout << wheres[i] << ": note: the experiment's digest differs from the baseline's "
+                  << "(its resolved configuration changed)\n";
+    auto f = check_against_baseline(baseline, summaries[i], wheres[i], checked);
+    failures.insert(failures.end(), f.begin(), f.end());
+  }
+  for (const auto& f : failures) std::cerr << "foresight: baseline: " << f << "\n";
+  if (!failures.empty()) {
+    std::cerr << "foresight: baseline: " << failures.size() << " difference(s) from " << file
+              << "; if they are intended, run 'foresight baseline update " << file << " DIR...'\n";
+    return 1;
+  }
+  std::cout << file << ": ok: " << summaries.size() << " run(s), " << checked
+            << " metrics inside their baseline intervals\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -289,6 +350,7 @@ int main(int argc, char** argv) {
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "list") return cmd_list(args, plugins);
     if (cmd == "track") return cmd_track(args, plugins);
+    if (cmd == "baseline") return cmd_baseline(args);
     if (cmd == "plan") return cmd_plan(args, plugins);
     if (cmd == "scen") return cmd_scen(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {

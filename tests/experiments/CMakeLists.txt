@@ -1,4 +1,4 @@
-foresight_add_test(test_experiments cli_test.cpp bad_input_test.cpp runner_test.cpp layering_test.cpp summary_test.cpp
+foresight_add_test(test_experiments cli_test.cpp bad_input_test.cpp runner_test.cpp layering_test.cpp summary_test.cpp statistics_test.cpp baseline_test.cpp
                    track_test.cpp studies_test.cpp tools_test.cpp
                    LIBS foresight::experiments)
 target_include_directories(test_experiments PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
