@@ -6,9 +6,13 @@
 #   UPDATE=1 sh experiments/ablations/ci.sh ...        rewrites baseline.json from the runs instead
 #   JOBS=N                                             worker threads per run (default 2)
 set -eu
-here="$(cd "$(dirname "$0")" && pwd)"
 bin="${1:-build/foresight}"
 out="${2:-results/ablations-ci}"
+case "$bin" in /*) ;; *) bin="$PWD/$bin" ;; esac
+case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
+# From the repository's root, so that the results (and the baseline) name the files relatively.
+cd "$(dirname "$0")/../.."
+here=experiments/ablations
 jobs="${JOBS:-2}"
 dirs=""
 start=$(date +%s)

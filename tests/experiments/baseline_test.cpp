@@ -59,7 +59,9 @@ TEST(SummaryStatistics, IntervalsAndPairedComparisons) {
       EXPECT_TRUE(c[test].contains(k)) << test << "/" << k;
   for (const auto& x : s["comparisons"])
     for (const char* test : {"failure", "planning_time_ms", "path_length"})
-      if (x[test]["p"].is_number()) EXPECT_GE(x[test]["p_holm"].get<double>(), x[test]["p"].get<double>());
+      if (x[test]["p"].is_number()) {
+        EXPECT_GE(x[test]["p_holm"].get<double>(), x[test]["p"].get<double>());
+      }
   // The intervals and tests are seeded: a second run gives the same numbers
   // (the planning-time test aside, which reads the wall clock).
   const json again = run_tiny(dir, "again");
