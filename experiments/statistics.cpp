@@ -6,7 +6,6 @@
 
 #include <boost/math/distributions/binomial.hpp>
 #include <boost/random/mersenne_twister.hpp>
-#include <boost/random/uniform_int_distribution.hpp>
 
 namespace foresight::experiments {
 
@@ -42,32 +41,54 @@ std::vector<std::pair<double, double>> bootstrap_ratio_ci95(const std::vector<Ra
   if (m == 0) return out;
   const size_t n = metrics[0].num.size();
   if (n == 0 || b < 1) return out;
-  // Interleaved [trial][metric] for one pass per drawn index.
-  std::vector<double> num(n * m), den(n * m);
+  // Distinct columns, interleaved [trial][column]; an all-ones column is the
+  // resample size itself (kOnes). num and den of the metrics share columns.
+  constexpr size_t kOnes = static_cast<size_t>(-1);
+  std::vector<const std::vector<double>*> cols;
+  auto column = [&](const std::vector<double>& v) {
+    if (std::all_of(v.begin(), v.end(), [](double x) { return x == 1.0; })) return kOnes;
+    for (size_t c = 0; c < cols.size(); ++c)
+      if (*cols[c] == v) return c;
+    cols.push_back(&v);
+    return cols.size() - 1;
+  };
+  std::vector<size_t> num_col(m), den_col(m);
   std::vector<bool> any(m, false);
-  for (size_t k = 0; k < m; ++k)
-    for (size_t i = 0; i < n; ++i) {
-      num[i * m + k] = metrics[k].num[i];
-      den[i * m + k] = metrics[k].den[i];
-      if (metrics[k].den[i] > 0) any[k] = true;
-    }
+  for (size_t k = 0; k < m; ++k) {
+    num_col[k] = column(metrics[k].num);
+    den_col[k] = column(metrics[k].den);
+    any[k] = std::any_of(metrics[k].den.begin(), metrics[k].den.end(), [](double x) { return x > 0; });
+  }
+  const size_t nc = cols.size();
+  std::vector<double> data(n * nc);
+  for (size_t c = 0; c < nc; ++c)
+    for (size_t i = 0; i < n; ++i) data[i * nc + c] = (*cols[c])[i];
+
+  // Each replicate: n indices drawn uniformly (Lemire's multiply-shift of the
+  // engine's 64-bit output, bias < n / 2^64), counted, then one pass of
+  // count-weighted column sums in trial order.
   boost::random::mt19937_64 rng(seed);
-  boost::random::uniform_int_distribution<size_t> pick(0, n - 1);
+  std::vector<std::uint32_t> count(n);
+  std::vector<double> sum(nc);
   std::vector<std::vector<double>> reps(m);
   for (auto& r : reps) r.reserve(static_cast<size_t>(b));
-  std::vector<double> sn(m), sd(m);
+  __extension__ typedef unsigned __int128 u128;  // GCC and Clang on 64-bit targets
+  const u128 range = n;
   for (int rep = 0; rep < b; ++rep) {
-    std::fill(sn.begin(), sn.end(), 0.0);
-    std::fill(sd.begin(), sd.end(), 0.0);
-    for (size_t i = 0; i < n; ++i) {
-      const size_t j = pick(rng) * m;
-      for (size_t k = 0; k < m; ++k) {
-        sn[k] += num[j + k];
-        sd[k] += den[j + k];
-      }
+    std::fill(count.begin(), count.end(), 0u);
+    for (size_t i = 0; i < n; ++i) ++count[static_cast<size_t>((static_cast<u128>(rng()) * range) >> 64)];
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (size_t i = 0; i < n; ++i) {  // no branch on count[i] == 0: it is a coin flip
+      const double w = count[i];
+      const double* row = &data[i * nc];
+      for (size_t c = 0; c < nc; ++c) sum[c] += w * row[c];
     }
-    for (size_t k = 0; k < m; ++k)
-      if (sd[k] > 0) reps[k].push_back(sn[k] / sd[k]);
+    const double size = static_cast<double>(n);
+    for (size_t k = 0; k < m; ++k) {
+      const double num = num_col[k] == kOnes ? size : sum[num_col[k]];
+      const double den = den_col[k] == kOnes ? size : sum[den_col[k]];
+      if (den > 0) reps[k].push_back(num / den);
+    }
   }
   for (size_t k = 0; k < m; ++k) {
     if (!any[k] || reps[k].empty()) continue;

@@ -13,8 +13,9 @@
 // replicates (linear interpolation between order statistics). Percentile,
 // not BCa: no jackknife pass, and for means of tens of trials the two agree
 // to well inside the interval's own Monte Carlo noise. Indices come from
-// boost::random::mt19937_64 through boost::random::uniform_int_distribution,
-// so the numbers are the same on every platform for a given seed.
+// boost::random::mt19937_64 mapped to [0, n) by Lemire's multiply-shift
+// (integer arithmetic only, bias < n / 2^64), so the numbers are the same on
+// every platform for a given seed.
 //
 // McNemar's test for paired failures (McNemar, Psychometrika 12, 1947):
 // b = trials where only a failed, c = trials where only b failed. Under H0
