@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <set>
+
 #include "cli.hpp"
 
 using namespace foresight::testing;
@@ -198,6 +200,26 @@ TEST(Baseline, BadInputIsExitTwo) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   r = run_cli("baseline frob " + q(dir / "b.json") + " " + q(dir / "run"), dir);
   EXPECT_EQ(r.status, 2);
+}
+
+TEST(Ablations, EveryFileValidatesAndIsInTheBaseline) {
+  const auto dir = fresh_dir("ablations");
+  const json b = json::parse(slurp(source("experiments/ablations/baseline.json")));
+  std::set<std::string> in_baseline;
+  for (const auto& e : b["experiments"]) in_baseline.insert(e["experiment"].get<std::string>());
+  int files = 0;
+  for (const auto& f : fs::directory_iterator(source("experiments/ablations"))) {
+    if (f.path().extension() != ".json" || f.path().filename() == "baseline.json") continue;
+    ++files;
+    for (const char* extra : {"", " --profile ci"}) {
+      const auto r = run_cli("validate " + q(f.path()) + extra, dir);
+      EXPECT_EQ(r.status, 0) << f.path() << extra << ": " << r.err;
+    }
+    const json doc = json::parse(slurp(f.path()));
+    EXPECT_TRUE(in_baseline.count(doc["name"].get<std::string>())) << f.path();
+  }
+  EXPECT_EQ(files, 10);
+  EXPECT_EQ(in_baseline.size(), 10u);
 }
 
 }  // namespace
