@@ -137,6 +137,8 @@ Study load_study(const po::variables_map& vm, const Plugins& plugins) {
   Study st;
   if (!is_tracking(doc) && !is_pedestrians(doc)) return st;
   const Overrides ov = overrides_of(vm);
+  if (!ov.profile.empty())
+    throw InputError("--profile " + ov.profile, "profiles apply to planning experiments, not to this study");
   for (const auto& s : ov.sets) apply_set(doc, s);
   if (is_tracking(doc)) st.tracking.emplace(load_tracking(file, doc, ov.trials, plugins));
   else st.pedestrians.emplace(load_pedestrians(file, doc, plugins));

@@ -128,6 +128,10 @@ TEST(Profile, BadProfilesAreInputErrors) {
   r = run_cli("validate " + q(dir / "p.json") + " --profile ci", dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("p.json: /world/width: 'width' = 1 is out of range"));
+  // Tracking and pedestrian studies have no profiles.
+  r = run_cli("validate '" + source("experiments/paper/filter_selection.json") + "' --profile ci", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("--profile ci: profiles apply to planning experiments"));
 }
 
 TEST(Baseline, CheckPassesUnchangedFailsOutsideAndUpdateRewrites) {
