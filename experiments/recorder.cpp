@@ -28,7 +28,8 @@ const char* kSchema = R"sql(
 PRAGMA journal_mode=WAL;
 PRAGMA synchronous=NORMAL;
 CREATE TABLE experiment (id INTEGER PRIMARY KEY CHECK (id = 1), name TEXT, file TEXT, seed INTEGER,
-  trials INTEGER, digest TEXT, spec_json TEXT, version TEXT, host TEXT, started TEXT, command TEXT);
+  trials INTEGER, digest TEXT, spec_json TEXT, version TEXT, host TEXT, started TEXT, command TEXT,
+  shard TEXT);
 CREATE TABLE configs (config INTEGER PRIMARY KEY, label TEXT, overrides_json TEXT, resolved_json TEXT);
 CREATE TABLE methods (method INTEGER PRIMARY KEY, label TEXT);
 CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
@@ -45,8 +46,9 @@ CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL,
   PRIMARY KEY (scene, filter));
 )sql";
 
-RecordHeader header_of(const ExperimentSpec& spec) {  // its digest is spec.digest, computed alike
+RecordHeader header_of(const ExperimentSpec& spec, const std::string& shard) {  // digest: spec.digest
   RecordHeader h;
+  h.shard = shard;
   h.name = spec.name;
   h.file = spec.file;
   h.digest = spec.digest;
@@ -83,8 +85,32 @@ void RecordHeader::set_digest() {
   digest = config_digest(seed, trials, all);
 }
 
-Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command)
-    : Recorder(path, header_of(spec), command) {}
+Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command,
+                   const std::string& shard)
+    : Recorder(path, header_of(spec, shard), command) {}
+
+Recorder::Recorder(const std::string& path, Append) {
+  (void)read_recorded_run(path);  // a foresight database, or an InputError naming it
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, nullptr) !=
+      SQLITE_OK) {
+    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path, "cannot open the results database: " + msg);
+  }
+  exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
+  prepare_inserts();
+}
+
+void Recorder::prepare_inserts() {
+  sqlite3_prepare_v2(db_,
+                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                     -1, &insert_, nullptr);
+  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
+                     &insert_tracking_, nullptr);
+  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
+                     &insert_pedestrians_, nullptr);
+}
 
 Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) {
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
@@ -94,11 +120,15 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
     db_ = nullptr;
     throw InputError(path, "cannot create the results database: " + msg);
   }
-  exec(kSchema);
+  // The PRAGMAs first (they cannot run inside a transaction), then the tables
+  // and the description in one transaction: a crash leaves all or nothing.
+  const char* tables = std::strstr(kSchema, "CREATE");
+  exec(std::string(kSchema, tables).c_str());
   exec("BEGIN");
+  exec(tables);
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(db_,
-                     "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
+                     "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
                      nullptr);
   const std::string spec_json = spec.source.dump();
   const std::string version = version_string(), host = host_string(), started = now_iso();
@@ -112,6 +142,7 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
   sqlite3_bind_text(st, 8, host.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st, 9, started.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st, 10, command.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st, 11, spec.shard.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_step(st);
   sqlite3_finalize(st);
   sqlite3_prepare_v2(db_, "INSERT INTO configs VALUES (?, ?, ?, ?)", -1, &st, nullptr);
@@ -134,13 +165,7 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
   }
   sqlite3_finalize(st);
   exec("COMMIT");
-  sqlite3_prepare_v2(db_,
-                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                     -1, &insert_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
-                     &insert_tracking_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
-                     &insert_pedestrians_, nullptr);
+  prepare_inserts();
 }
 
 Recorder::~Recorder() {
@@ -219,6 +244,46 @@ void Recorder::add(const TrackingRun& r) {
   sqlite3_bind_int(st, k++, r.diverged ? 1 : 0);
   sqlite3_bind_int64(st, k++, r.faults);
   finish(st);
+}
+
+RecordedRun read_recorded_run(const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    throw InputError(path, "cannot open the results database");
+  }
+  RecordedRun run;
+  sqlite3_stmt* st = nullptr;
+  bool found = false;
+  if (sqlite3_prepare_v2(db, "SELECT name, digest, shard, seed, trials FROM experiment WHERE id = 1", -1,
+                         &st, nullptr) == SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW) {
+    auto text = [&](int c) {
+      const unsigned char* t = sqlite3_column_text(st, c);
+      return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
+    };
+    run.name = text(0);
+    run.digest = text(1);
+    run.shard = text(2);
+    run.seed = static_cast<std::uint64_t>(sqlite3_column_int64(st, 3));
+    run.trials = sqlite3_column_int(st, 4);
+    found = true;
+  }
+  std::string msg = sqlite3_errmsg(db);
+  sqlite3_finalize(st);
+  st = nullptr;
+  if (found && sqlite3_prepare_v2(db, "SELECT config, trial, method FROM trials ORDER BY 1, 2, 3", -1, &st,
+                                  nullptr) == SQLITE_OK) {
+    while (sqlite3_step(st) == SQLITE_ROW)
+      run.rows.push_back({sqlite3_column_int(st, 0), sqlite3_column_int(st, 1), sqlite3_column_int(st, 2)});
+  } else {
+    found = false;
+    msg = sqlite3_errmsg(db);
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  if (!found) throw InputError(path, "not a foresight results database (" + msg + ")");
+  return run;
 }
 
 std::vector<TrialResult> read_trials(const std::string& path) {

@@ -1,7 +1,9 @@
 // The results database (SQLite, WAL mode).
 //
 // Tables:
-//   experiment(id = 1, name, file, seed, trials, digest, spec_json, version, host, started, command)
+//   experiment(id = 1, name, file, seed, trials, digest, spec_json, version, host, started, command,
+//          shard)   (shard: "K/N" for `run --shard K/N`, the merged shards' list after
+//          `merge`, "" for a whole run)
 //   configs(config, label, overrides_json, resolved_json)
 //   methods(method, label)
 //   trials(config, trial, method, seed, success, failure, ticks, path_length, plans,
@@ -13,7 +15,10 @@
 //          the scenarios and methods the filters)
 //   pedestrian_scores(scene, filter, windows, ade, fde, ade_ci95_half, fde_ci95_half,
 //          faults)   (pedestrian studies; filter -1 is the constant-velocity baseline)
-// Each row is committed on its own as it finishes.
+// Each row is one INSERT, committed on its own as it finishes (its own
+// transaction: after a crash a row is there whole or not at all, and SQLite
+// replays the committed part of the WAL when the database is next opened).
+// The schema and the experiment's description are one transaction too.
 #pragma once
 
 #include <mutex>
@@ -42,6 +47,7 @@ struct RecordHeader {
   };
   std::vector<Config> configs;
   std::vector<std::string> methods;
+  std::string shard;  // "K/N", or "" for the whole experiment
   /// digest = config_digest(seed, trials, every config's resolved object).
   void set_digest();
 };
@@ -49,8 +55,12 @@ struct RecordHeader {
 class Recorder {
  public:
   /// Creates `path` (which must not exist) and writes the experiment's description.
-  Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command);
+  Recorder(const std::string& path, const ExperimentSpec& spec, const std::string& command,
+           const std::string& shard = "");
   Recorder(const std::string& path, const RecordHeader& header, const std::string& command);
+  /// Opens an existing results database to add the rows it lacks (`run --resume`).
+  struct Append {};
+  Recorder(const std::string& path, Append);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
@@ -62,6 +72,7 @@ class Recorder {
 
  private:
   void exec(const char* sql);
+  void prepare_inserts();
   void finish(sqlite3_stmt* st);  // steps, resets, throws on failure
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_ = nullptr;
@@ -69,6 +80,21 @@ class Recorder {
   sqlite3_stmt* insert_pedestrians_ = nullptr;
   std::mutex mutex_;
 };
+
+/// What a results database says about the run that made it (for resume,
+/// merge and summary): the experiment row and the keys of its trial rows.
+struct RecordedRun {
+  std::string name, digest, shard;
+  std::uint64_t seed = 0;
+  int trials = 0;
+  struct Key {
+    int config, trial, method;
+    auto operator<=>(const Key&) const = default;
+  };
+  std::vector<Key> rows;  // sorted
+};
+/// Throws InputError naming `path` when it is not a foresight results database.
+RecordedRun read_recorded_run(const std::string& path);
 
 /// Reads every trial row of a results database (for tests and reports).
 std::vector<TrialResult> read_trials(const std::string& path);

@@ -1,5 +1,6 @@
 #include "experiments/run.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -7,6 +8,8 @@
 #include <exception>
 #include <mutex>
 #include <thread>
+
+#include "core/error.hpp"
 
 namespace foresight::experiments {
 
@@ -67,6 +70,38 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
       },
       progress);
   return results;
+}
+
+Shard parse_shard(const std::string& text, const std::string& where) {
+  Shard s;
+  char extra = 0;
+  if (std::sscanf(text.c_str(), "%d/%d%c", &s.k, &s.n, &extra) != 2 || s.n < 1 || s.k < 1 || s.k > s.n ||
+      text.find_first_not_of("0123456789/") != std::string::npos)
+    throw InputError(where, "expected K/N with 1 <= K <= N, got '" + text + "'");
+  return s;
+}
+
+long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jobs, const Shard& shard,
+                      const std::vector<RecordedRun::Key>& done, Recorder& recorder,
+                      const ProgressFn& progress) {
+  const int methods = static_cast<int>(spec.methods.size());
+  std::vector<RecordedRun::Key> todo;
+  const long long units = static_cast<long long>(spec.configs.size()) * spec.trials;
+  for (long long u = 0; u < units; ++u) {
+    if (!shard.owns(u)) continue;
+    for (int m = 0; m < methods; ++m) {
+      const RecordedRun::Key key{static_cast<int>(u / spec.trials), static_cast<int>(u % spec.trials), m};
+      if (!std::binary_search(done.begin(), done.end(), key)) todo.push_back(key);
+    }
+  }
+  parallel_for(
+      static_cast<long long>(todo.size()), jobs,
+      [&](long long i) {
+        const auto& k = todo[static_cast<size_t>(i)];
+        recorder.add(run_trial(plugins, spec, k.config, k.trial, k.method));
+      },
+      progress);
+  return static_cast<long long>(todo.size());
 }
 
 namespace {
@@ -169,6 +204,7 @@ std::string reference_markdown(const Plugins& plugins) {
   md += "### Top level\n\n" + params_table(experiment_params());
   md += "| `episode` | object | {} | see below | how a trial ends and how hard the planner may work |\n";
   md += "| `methods` | list | (required) | non-empty | the methods compared in every trial |\n";
+  md += "| `variants` | list | none | {label, set: {pointer: value}} | named partial overrides, one configuration axis |\n";
   md += "| `zip` | object | none | pointer: list | JSON pointers whose lists move together; `label` names them |\n";
   md += "| `sweep` | object | none | pointer: list | Cartesian product over JSON pointers |\n";
   md += "| `tables` | list | none | see below | comparison tables printed after the run |\n\n";

@@ -27,6 +27,25 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
                                         int jobs, Recorder* recorder, const ProgressFn& progress);
 
+/// A share of an experiment's (configuration, trial) units: unit
+/// u = configuration * trials + trial belongs to shard k of n (1-based)
+/// when u mod n = k - 1. Every method of a unit is in the same shard, so
+/// comparisons stay paired within a shard's database.
+struct Shard {
+  int k = 1, n = 1;
+  bool whole() const { return n == 1; }
+  bool owns(long long unit) const { return unit % n == k - 1; }
+  std::string text() const { return whole() ? "" : std::to_string(k) + "/" + std::to_string(n); }
+};
+/// Parses "K/N" (1 <= K <= N); throws InputError at `where`.
+Shard parse_shard(const std::string& text, const std::string& where);
+
+/// Runs the rows of `shard` that `done` (sorted, from read_recorded_run) lacks,
+/// recording each as it finishes; keeps no results. Returns the number run.
+long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jobs, const Shard& shard,
+                      const std::vector<RecordedRun::Key>& done, Recorder& recorder,
+                      const ProgressFn& progress);
+
 /// Progress on stderr: a bar when stderr is a terminal, plain lines every
 /// few seconds otherwise.
 class ProgressReporter {

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -13,7 +14,11 @@ namespace foresight::experiments {
 namespace {
 
 // Keys handled outside experiment_params(): sections with their own rules.
-const std::vector<std::string> kSectionKeys = {"episode", "methods", "zip", "sweep", "tables"};
+const std::vector<std::string> kSectionKeys = {"episode", "methods", "variants", "zip", "sweep", "tables"};
+
+// Top-level keys a configuration cannot change (they are the experiment's).
+const std::vector<std::string> kFixedKeys = {"name", "description", "seed", "trials",
+                                              "variants", "zip", "sweep", "tables"};
 
 std::string dump_short(const json& v) {
   std::string s = v.dump();
@@ -191,6 +196,91 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
   return axes;
 }
 
+
+// The first token of a JSON pointer ("/world/width" -> "world").
+std::string first_token(const std::string& ptr) {
+  const auto p = ptr.find('/', 1);
+  return json::json_pointer(p == std::string::npos ? ptr : ptr.substr(0, p)).back();
+}
+
+// True when `a` is `b` or one of its ancestors (token-wise).
+bool is_prefix(const std::string& a, const std::string& b) {
+  return b.compare(0, a.size(), a) == 0 && (b.size() == a.size() || b[a.size()] == '/');
+}
+
+// The `variants` axis: a list of {"label": ..., "set": {pointer: value}}.
+Axis variants_axis(const json& variants, const Location& at) {
+  Axis axis;
+  if (!variants.is_array() || variants.empty())
+    input_error(at, "expected a non-empty list of {\"label\": ..., \"set\": {\"/json/pointer\": value}}");
+  for (size_t v = 0; v < variants.size(); ++v) {
+    const Location here = at.child(v);
+    const json& e = variants[v];
+    if (!e.is_object()) input_error(here, "expected an object {\"label\": ..., \"set\": {...}}");
+    for (auto it = e.begin(); it != e.end(); ++it)
+      if (it.key() != "label" && it.key() != "set") {
+        const std::string hint = nearest(it.key(), {"label", "set"});
+        input_error(here.child(it.key()), "unknown key '" + it.key() + "'" +
+                                              (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+      }
+    if (!e.contains("label")) input_error(here, "a variant needs a \"label\"");
+    if (!e["label"].is_string() || e["label"].get<std::string>().empty())
+      input_error(here.child("label"), "expected a non-empty string");
+    const std::string label = e["label"].get<std::string>();
+    if (std::find(axis.labels.begin(), axis.labels.end(), label) != axis.labels.end())
+      input_error(here.child("label"), "label \"" + label + "\" is used twice");
+    const json set = e.value("set", json::object());
+    if (!set.is_object()) input_error(here.child("set"), "expected an object of /json/pointer: value");
+    for (auto it = set.begin(); it != set.end(); ++it) {
+      const Location loc = here.child("set").child(it.key());
+      if (it.key().empty() || it.key()[0] != '/')
+        input_error(loc, "a variant key is a JSON pointer such as \"/methods/1/risk/horizon\"");
+      try {
+        (void)json::json_pointer(it.key());
+      } catch (const json::exception&) {
+        input_error(loc, "not a JSON pointer");
+      }
+      if (std::find(kFixedKeys.begin(), kFixedKeys.end(), first_token(it.key())) != kFixedKeys.end())
+        input_error(loc, "'" + first_token(it.key()) + "' belongs to the experiment; a variant cannot change it");
+    }
+    axis.assignments.push_back(set);
+    axis.labels.push_back(label);
+  }
+  return axis;
+}
+
+// Checks that `ptr` names a place in `doc` a value can be set at: every
+// list on the way is indexed within its length, and no token goes inside a
+// number, string or boolean (string plugin shorthands count as objects).
+void check_target(const json& doc, const std::string& ptr, const Location& at) {
+  const json* node = &doc;
+  std::string walked;
+  const json::json_pointer p(ptr);
+  std::vector<std::string> tokens;
+  for (json::json_pointer q = p; !q.empty(); q = q.parent_pointer()) tokens.push_back(q.back());
+  std::reverse(tokens.begin(), tokens.end());
+  for (size_t i = 0; i < tokens.size(); ++i) {
+    const std::string& t = tokens[i];
+    if (node->is_array()) {
+      const bool digits = !t.empty() && t.size() < 10 &&
+                          std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+      if (!digits || std::stoul(t) >= node->size())
+        input_error(at, "no such target: " + (walked.empty() ? std::string("/") : walked) + " is a list of " +
+                            std::to_string(node->size()) + ", there is no element '" + t + "'");
+      node = &(*node)[std::stoul(t)];
+    } else if (node->is_object()) {
+      if (!node->contains(t)) return;  // a new key: the resolution checks it is declared
+      node = &(*node)[t];
+    } else if (node->is_string() && i + 1 <= tokens.size() && i > 0) {
+      return;  // a plugin's string shorthand: expanded to {"type": ...} when set
+    } else {
+      input_error(at, "no such target: " + walked + " is " + std::string(node->type_name()) +
+                          ", not an object or a list");
+    }
+    walked += "/" + t;
+  }
+}
+
 }  // namespace
 
 void apply_set(json& doc, const std::string& set) {
@@ -281,38 +371,65 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   }
   const TableLookup tables = plugins.lookup();
 
-  // Expansion: zip (one axis) x sweep (one axis per pointer).
+  // Expansion: variants (one axis) x zip (one axis) x sweep (one axis per pointer).
   std::vector<Axis> axes;
+  const bool has_variants = doc.contains("variants");
+  if (has_variants) axes.push_back(variants_axis(doc["variants"], root.child("variants")));
+  const size_t zip_axis_index = axes.size();
   if (doc.contains("zip")) axes.push_back(zip_axis(doc["zip"], root.child("zip")));
   if (doc.contains("sweep")) {
     auto s = sweep_axes(doc["sweep"], root.child("sweep"));
     axes.insert(axes.end(), s.begin(), s.end());
   }
   json base = doc;
+  base.erase("variants");
   base.erase("zip");
   base.erase("sweep");
   base.erase("tables");
 
+  const std::string portable_name = std::filesystem::path(file).filename().string();
   std::vector<size_t> idx(axes.size(), 0);
   for (int ci = 0;; ++ci) {
     ConfigSpec cfg;
     cfg.index = ci;
     json cdoc = base;
     std::string label;
+    // The variant's pointers and where they are written, to report a bad value there.
+    std::vector<std::pair<std::string, Location>> from_variant;
     for (size_t a = 0; a < axes.size(); ++a) {
       const json& asg = axes[a].assignments[idx[a]];
+      const bool variant = has_variants && a == 0;
       for (auto it = asg.begin(); it != asg.end(); ++it) {
+        const Location vloc = root.child("variants").child(idx[a]).child("set").child(it.key());
+        if (variant) {
+          check_target(cdoc, it.key(), vloc);
+          from_variant.emplace_back(it.key(), vloc);
+        }
         try {
           set_pointer(cdoc, it.key(), it.value());
         } catch (const json::exception& e) {
-          input_error(root.child(a == 0 && doc.contains("zip") ? "zip" : "sweep").child(it.key()),
+          input_error(variant ? vloc
+                              : root.child(a == zip_axis_index && doc.contains("zip") ? "zip" : "sweep")
+                                    .child(it.key()),
                       std::string("cannot apply this pointer: ") + e.what());
         }
         cfg.overrides[it.key()] = it.value();
       }
+      if (variant) cfg.variant = axes[a].labels[idx[a]];
       label += (label.empty() ? "" : ", ") + axes[a].labels[idx[a]];
     }
     cfg.label = label.empty() ? "default" : label;
+    // An axis may bring a key the file does not have: check the top level again.
+    for (auto it = cdoc.begin(); it != cdoc.end(); ++it)
+      if (std::find(top_keys.begin(), top_keys.end(), it.key()) == top_keys.end()) {
+        const std::string hint = nearest(it.key(), top_keys);
+        const std::string what = "unknown key '" + it.key() + "'" +
+                                 (hint.empty() ? "" : " (did you mean '" + hint + "'?)");
+        for (const auto& [ptr, vloc] : from_variant)
+          if (is_prefix("/" + it.key(), ptr)) input_error(vloc, what);
+        input_error(root.child(it.key()), what);
+      }
+    try {
 
     // Resolve the configuration; errors name the pointer in the document.
     json top = json::object();
@@ -363,6 +480,26 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     ep["max_ticks"] = cfg.episode.max_ticks;
     cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep},
                     {"methods", rmethods}};
+    // The stream keys: world and sensor resolved again with paths relative
+    // to the experiment file, as written, so that they do not depend on the
+    // working directory.
+    const json portable = resolve_params(top_specs, top, Location{portable_name, ""}, tables);
+    cfg.world_key = hash_name(portable["world"].dump());
+    cfg.stream_key = hash_name(json{{"world", portable["world"]}, {"sensor", portable["sensor"]}}.dump());
+    } catch (const InputError& e) {
+      // A bad value a variant brought is reported where the variant writes it.
+      const std::string& at = e.pointer();
+      const std::string what =
+          std::string(e.what()).substr(std::min(std::strlen(e.what()), e.where().size() + 2));
+      for (const auto& [ptr, vloc] : from_variant) {
+        if (!at.empty() && is_prefix(ptr, at))  // inside the value the variant sets
+          throw InputError(at_pointer(file, vloc.pointer + at.substr(ptr.size())), what,
+                           vloc.pointer + at.substr(ptr.size()));
+        if (!at.empty() && is_prefix(at, ptr))  // the plugin the variant's value is part of
+          input_error(vloc, what);
+      }
+      throw;
+    }
     spec.configs.push_back(std::move(cfg));
 
     // Next index, last axis fastest; done when every axis wrapped.
@@ -459,7 +596,7 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
     const std::string in_cfg = spec.configs.size() > 1 ? " (configuration '" + cfg.label + "')" : "";
     try {
       auto gen = plugins.worlds.make(cfg.world);
-      Rng rng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(cfg.index), 0, "world"));
+      Rng rng = make_rng(derive_seed(spec.seed, cfg.world_key, 0, "world"));
       (void)gen->generate(rng);
     } catch (const InputError& e) {
       input_error(root.child("world"), e.what() + in_cfg);

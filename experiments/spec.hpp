@@ -3,8 +3,11 @@
 // An experiment file is one JSON object (reference: docs/experiments.md):
 // name, seed, trials, a world, a sensor, an episode section, a list of
 // methods (label + estimator + risk + planner + replan), and optionally
-// `zip` (pointers whose value lists move together), `sweep` (a Cartesian
-// product over JSON pointers) and `tables` (comparison tables to print).
+// `variants` (named partial overrides), `zip` (pointers whose value lists
+// move together), `sweep` (a Cartesian product over JSON pointers) and
+// `tables` (comparison tables to print). Configurations are the product
+// variants x zip x sweep axes, the variant slowest, the last sweep pointer
+// fastest; each applies its overrides in that order (a later axis wins).
 // Every configuration is resolved in full (every default filled in) and
 // validated before anything runs; errors name the file and JSON pointer.
 #pragma once
@@ -33,6 +36,16 @@ struct EpisodeSpec {
 struct ConfigSpec {
   int index = 0;
   std::string label;
+  std::string variant;  // the variant's label, "" without variants
+  // Random-stream keys (DESIGN.md §3, docs/experiments.md "Seeds"): hashes of
+  // the resolved world (world stream) and of the world and sensor (sensor,
+  // estimator and planner streams), with paths as written in the file. They
+  // stand where DESIGN.md puts the configuration index, so that adding a
+  // configuration, a variant or a sweep value, or reordering them, changes
+  // no other configuration's trials, and configurations that differ only
+  // in their methods or episode see the same worlds and noise (paired).
+  std::uint64_t world_key = 0;
+  std::uint64_t stream_key = 0;
   json overrides = json::object();  // pointer -> value that made this configuration
   json world, sensor;
   EpisodeSpec episode;

@@ -21,8 +21,9 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   res.config = config;
   res.trial = trial;
   res.method = method;
-  const auto ucfg = static_cast<std::uint64_t>(config), utrial = static_cast<std::uint64_t>(trial);
-  res.seed = derive_seed(spec.seed, ucfg, utrial, "world");
+  // Streams keyed by the configuration's world (and sensor), not its index (spec.hpp).
+  const std::uint64_t ucfg = cfg.stream_key, utrial = static_cast<std::uint64_t>(trial);
+  res.seed = derive_seed(spec.seed, cfg.world_key, utrial, "world");
   Rng world_rng = make_rng(res.seed);
   Rng sensor_rng = make_rng(derive_seed(spec.seed, ucfg, utrial, "sensor"));
 
