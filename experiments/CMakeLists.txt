@@ -1,5 +1,5 @@
 add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp track.cpp tracking.cpp
-            pedestrians.cpp tools.cpp)
+            pedestrians.cpp tools.cpp results_io.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners

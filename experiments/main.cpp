@@ -8,12 +8,14 @@
 #include <iostream>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include <boost/program_options.hpp>
 
 #include "core/error.hpp"
 #include "experiments/plugins.hpp"
 #include "experiments/recorder.hpp"
+#include "experiments/results_io.hpp"
 #include "experiments/run.hpp"
 #include "experiments/spec.hpp"
 #include "experiments/summary.hpp"
@@ -31,8 +33,12 @@ namespace {
 
 const char* kUsage =
     "usage: foresight COMMAND ...\n"
-    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
+    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--shard K/N]\n"
+    "      [--force | --resume]\n"
     "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
+    "  merge OUT.db IN.db... [--force]     combine shards (docs/distributed.md)\n"
+    "  summary DIR                         (re)write DIR/summary.json and summary.md from DIR/results.db\n"
+    "  export DIR (--csv FILE | --ompl OUTDIR)\n"
     "  list [--json | --markdown]\n"
     "  track --estimator NAME --measurements FILE.csv [--set k=v]... [--predict K] [--dt S]\n"
     "        [--sensor X,Y]\n"
@@ -167,11 +173,35 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
   const ExperimentSpec spec = load(vm, plugins);
   const long long runs = static_cast<long long>(spec.configs.size()) * spec.trials *
                          static_cast<long long>(spec.methods.size());
+  size_t variants = 0;
+  for (size_t i = 0; i < spec.configs.size(); ++i)
+    if (!spec.configs[i].variant.empty() &&
+        (i == 0 || spec.configs[i].variant != spec.configs[i - 1].variant))
+      ++variants;
   std::cout << spec.file << ": ok: " << spec.configs.size() << " configuration(s) x "
             << spec.methods.size() << " method(s) x " << spec.trials << " trial(s) = " << runs
-            << " runs\n";
+            << " runs, in " << static_cast<long long>(spec.configs.size()) * spec.trials
+            << " trials of every method";
+  if (variants) std::cout << " (" << variants << " variant(s))";
+  std::cout << "\n";
   for (const auto& c : spec.configs) std::cout << "  [" << c.index << "] " << c.label << "\n";
   return 0;
+}
+
+// summary.json and summary.md of the rows database `db` holds; a partial
+// database (a shard, an interrupted run) says so in both.
+std::pair<json, std::string> summary_of(const ExperimentSpec& spec, const std::string& db) {
+  const RecordedRun run = read_recorded_run(db);
+  json summary = summarize(spec, read_trials(db));
+  std::string md = summary_markdown(spec, summary);
+  const json c = completeness(spec, run);
+  summary["completeness"] = c;
+  if (!c["complete"].get<bool>())
+    md = "> Partial results: " + std::to_string(c["rows_present"].get<long long>()) + " of " +
+         std::to_string(c["rows_expected"].get<long long>()) + " rows; " +
+         std::to_string(c["trials_missing"].get<long long>()) + " trial(s) missing" +
+         (run.shard.empty() ? "" : " (shard " + run.shard + ")") + ".\n\n" + md;
+  return {summary, md};
 }
 
 int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const std::string& command) {
@@ -180,7 +210,10 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   opts.add_options()("out,o", po::value<std::string>(), "results directory")(
       "jobs,j", po::value<int>()->default_value(cores), "worker threads")(
-      "force", "overwrite an existing results database")("quiet,q", "no progress output");
+      "force", "overwrite an existing results database")(
+      "resume", "add the rows an existing results database lacks (after a crash)")(
+      "shard", po::value<std::string>(), "run only share K of N of the trials (K/N, 1-based)")(
+      "quiet,q", "no progress output");
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
   const Study study = load_study(vm, plugins);
@@ -189,6 +222,12 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   if (!vm.count("out")) throw Usage("missing --out DIR");
   const int jobs = vm["jobs"].as<int>();
   if (jobs < 1) throw InputError("--jobs", "expected at least 1 job");
+  const bool resume = vm.count("resume") != 0;
+  if (resume && vm.count("force")) throw InputError("--resume", "--force and --resume exclude each other");
+  Shard shard;
+  if (vm.count("shard")) shard = parse_shard(vm["shard"].as<std::string>(), "--shard");
+  if (study.any() && (resume || !shard.whole()))
+    throw InputError(experiment_file(vm), "--shard and --resume are for planning experiments, not studies");
 
   // Check the output before writing anything.
   const fs::path out = vm["out"].as<std::string>();
@@ -196,16 +235,29 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(out.string(), "--out exists and is not a directory");
-  if (fs::exists(db, ec) && !vm.count("force"))
-    throw InputError(db.string(), "a results database is already there; pass --force to overwrite it");
+  const bool append = resume && fs::exists(db, ec);
+  RecordedRun recorded;
+  if (append) {
+    recorded = read_recorded_run(db.string());
+    if (recorded.digest != planning->digest)
+      throw InputError(db.string(), "was recorded for another experiment (digest " + recorded.digest +
+                                        ", the experiment now resolves to " + planning->digest +
+                                        "): its content changed; --force starts over");
+    if (recorded.shard != shard.text())
+      throw InputError(db.string(), "holds shard '" + recorded.shard + "', not '" + shard.text() + "'");
+  }
+  if (fs::exists(db, ec) && !vm.count("force") && !append)
+    throw InputError(db.string(), "a results database is already there; pass --force to overwrite it"
+                                  " or --resume to complete it");
   if (!fs::exists(out, ec)) {
     fs::create_directories(out, ec);
     if (ec) throw InputError(out.string(), "cannot create the results directory: " + ec.message());
   }
   if (::access(out.c_str(), W_OK) != 0)
     throw InputError(out.string(), "the results directory is not writable");
-  for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "summary.json", "summary.md"})
-    fs::remove(out / f, ec);
+  if (!append)
+    for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "summary.json", "summary.md"})
+      fs::remove(out / f, ec);
 
   ProgressReporter reporter(::isatty(STDERR_FILENO) != 0);
   ProgressFn progress;
@@ -222,17 +274,90 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     md = pedestrians_markdown(*study.pedestrians, summary);
   } else {
     const ExperimentSpec& spec = *planning;
-    std::vector<TrialResult> results;
     {
-      Recorder recorder(db.string(), spec, command);
-      results = run_experiment(plugins, spec, jobs, &recorder, progress);
+      std::optional<Recorder> recorder;
+      if (append) recorder.emplace(db.string(), Recorder::Append{});
+      else recorder.emplace(db.string(), spec, command, shard.text());
+      run_missing(plugins, spec, jobs, shard, recorded.rows, *recorder, progress);
     }
-    summary = summarize(spec, results);
-    md = summary_markdown(spec, summary);
+    // The summary of what the database holds (a shard's share, or a resumed run's whole).
+    std::tie(summary, md) = summary_of(spec, db.string());
   }
   write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   write_file_atomic(out / "summary.md", md);
   std::cout << md;
+  return 0;
+}
+
+int cmd_merge(const std::vector<std::string>& args) {
+  po::options_description opts("foresight merge");
+  opts.add_options()("help,h", "this help")("force", "overwrite OUT.db")(
+      "files", po::value<std::vector<std::string>>(), "OUT.db IN.db...");
+  po::positional_options_description pos;
+  pos.add("files", -1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << "usage: foresight merge OUT.db IN.db... [--force]\n" << opts;
+    return 0;
+  }
+  const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
+  if (files.size() < 2) throw Usage("merge needs OUT.db and at least one IN.db");
+  merge_databases(files[0], {files.begin() + 1, files.end()}, vm.count("force") != 0);
+  const RecordedRun run = read_recorded_run(files[0]);
+  std::cout << files[0] << ": " << run.rows.size() << " rows from " << files.size() - 1 << " database(s)\n";
+  return 0;
+}
+
+int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight summary");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory");
+  po::positional_options_description pos;
+  pos.add("dir", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << "usage: foresight summary DIR\n" << opts;
+    return 0;
+  }
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  const fs::path dir = vm["dir"].as<std::string>();
+  const std::string db = (dir / "results.db").string();
+  if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
+  const ExperimentSpec spec = load_recorded_experiment(db, plugins);
+  const auto [summary, md] = summary_of(spec, db);
+  write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
+  write_file_atomic(dir / "summary.md", md);
+  std::cout << md;
+  const json& c = summary["completeness"];
+  if (!c["complete"].get<bool>()) {
+    std::cerr << "foresight: " << db << ": " << c["rows_present"] << " of " << c["rows_expected"]
+              << " rows; missing:";
+    for (const auto& t : c["missing_trials"]) std::cerr << " [" << t.get<std::string>() << "]";
+    if (c["trials_missing"].get<long long>() > static_cast<long long>(c["missing_trials"].size()))
+      std::cerr << " ...";
+    std::cerr << "\n";
+  }
+  return 0;
+}
+
+int cmd_export(const std::vector<std::string>& args) {
+  po::options_description opts("foresight export");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
+      "csv", po::value<std::string>(), "one CSV row per trial and method (RFC 4180)")(
+      "ompl", po::value<std::string>(), "a directory of OMPL benchmark logs, one per configuration");
+  po::positional_options_description pos;
+  pos.add("dir", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << "usage: foresight export DIR (--csv FILE | --ompl OUTDIR)\n" << opts;
+    return 0;
+  }
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  if (!vm.count("csv") && !vm.count("ompl")) throw Usage("export needs --csv FILE or --ompl OUTDIR");
+  const std::string db = (fs::path(vm["dir"].as<std::string>()) / "results.db").string();
+  if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
+  if (vm.count("csv")) export_csv(db, vm["csv"].as<std::string>());
+  if (vm.count("ompl"))
+    for (const auto& f : export_ompl(db, vm["ompl"].as<std::string>())) std::cout << f << "\n";
   return 0;
 }
 
@@ -287,6 +412,9 @@ int main(int argc, char** argv) {
     register_builtin(plugins);
     if (cmd == "run") return cmd_run(args, plugins, command);
     if (cmd == "validate") return cmd_validate(args, plugins);
+    if (cmd == "merge") return cmd_merge(args);
+    if (cmd == "summary") return cmd_summary(args, plugins);
+    if (cmd == "export") return cmd_export(args);
     if (cmd == "list") return cmd_list(args, plugins);
     if (cmd == "track") return cmd_track(args, plugins);
     if (cmd == "plan") return cmd_plan(args, plugins);
