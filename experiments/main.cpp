@@ -331,8 +331,8 @@ int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
   if (!c["complete"].get<bool>()) {
     std::cerr << "foresight: " << db << ": " << c["rows_present"] << " of " << c["rows_expected"]
               << " rows; missing:";
-    for (const auto& t : c["missing_trials"]) std::cerr << " [" << t.get<std::string>() << "]";
-    if (c["trials_missing"].get<long long>() > static_cast<long long>(c["missing_trials"].size()))
+    for (const auto& t : c["first_missing"]) std::cerr << " [" << t.get<std::string>() << "]";
+    if (c["trials_missing"].get<long long>() > static_cast<long long>(c["first_missing"].size()))
       std::cerr << " ...";
     std::cerr << "\n";
   }

@@ -209,7 +209,7 @@ json completeness(const ExperimentSpec& spec, const RecordedRun& run) {
           {"rows_present", static_cast<long long>(run.rows.size())},
           {"complete", static_cast<long long>(run.rows.size()) == expected},
           {"trials_missing", missing_trials},
-          {"missing_trials", missing},
+          {"first_missing", missing},
           {"shard", run.shard}};
 }
 

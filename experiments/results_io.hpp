@@ -34,7 +34,8 @@ namespace foresight::experiments {
 void merge_databases(const std::string& out, const std::vector<std::string>& inputs, bool force);
 
 /// How complete a database is: {"rows_expected", "rows_present", "complete",
-/// "missing_trials" (up to 20 "config C trial T" entries), "shard"}.
+/// "trials_missing" (how many trials lack a row),
+/// "first_missing" (up to 20 of them, "config C trial T"), "shard"}.
 json completeness(const ExperimentSpec& spec, const RecordedRun& run);
 
 /// Writes the CSV export of database `db` to `file`.

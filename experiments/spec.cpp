@@ -271,7 +271,7 @@ void check_target(const json& doc, const std::string& ptr, const Location& at) {
     } else if (node->is_object()) {
       if (!node->contains(t)) return;  // a new key: the resolution checks it is declared
       node = &(*node)[t];
-    } else if (node->is_string() && i + 1 <= tokens.size() && i > 0) {
+    } else if (node->is_string() && i > 0) {
       return;  // a plugin's string shorthand: expanded to {"type": ...} when set
     } else {
       input_error(at, "no such target: " + walked + " is " + std::string(node->type_name()) +
@@ -430,62 +430,61 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
         input_error(root.child(it.key()), what);
       }
     try {
+      // Resolve the configuration; errors name the pointer in the document.
+      json top = json::object();
+      for (size_t k = 0; k < declared; ++k)
+        if (cdoc.contains(top_keys[k])) top[top_keys[k]] = cdoc[top_keys[k]];
+      json r = resolve_params(top_specs, top, root, tables);
+      cfg.world = r["world"];
+      cfg.sensor = r["sensor"];
+      json ep = resolve_params(episode_params(), cdoc.value("episode", json::object()),
+                               root.child("episode"), tables);
+      cfg.episode.max_ticks = ep["max_ticks"].get<int>();
+      cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
+      cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
+      cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
+      if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
+        cfg.episode.max_ticks =
+            4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());
+      if (cfg.episode.max_ticks == 0) cfg.episode.max_ticks = 1000;
 
-    // Resolve the configuration; errors name the pointer in the document.
-    json top = json::object();
-    for (size_t k = 0; k < declared; ++k)
-      if (cdoc.contains(top_keys[k])) top[top_keys[k]] = cdoc[top_keys[k]];
-    json r = resolve_params(top_specs, top, root, tables);
-    cfg.world = r["world"];
-    cfg.sensor = r["sensor"];
-    json ep = resolve_params(episode_params(), cdoc.value("episode", json::object()),
-                             root.child("episode"), tables);
-    cfg.episode.max_ticks = ep["max_ticks"].get<int>();
-    cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
-    cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
-    cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
-    if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
-      cfg.episode.max_ticks =
-          4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());
-    if (cfg.episode.max_ticks == 0) cfg.episode.max_ticks = 1000;
-
-    const Location mloc = root.child("methods");
-    if (!cdoc.contains("methods")) input_error(root, "missing \"methods\": a list of methods");
-    const json& methods = cdoc["methods"];
-    if (!methods.is_array() || methods.empty())
-      input_error(mloc, "expected a non-empty list of methods");
-    json rmethods = json::array();
-    for (size_t m = 0; m < methods.size(); ++m) {
-      json rm = resolve_params(method_params(), methods[m], mloc.child(m), tables);
-      MethodSpec ms;
-      ms.label = rm["label"].get<std::string>();
-      if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
-      for (const auto& other : cfg.methods)
-        if (other.label == ms.label)
-          input_error(mloc.child(m).child("label"), "label \"" + ms.label + "\" is used twice");
-      ms.estimator = rm["estimator"];
-      ms.risk = rm["risk"];
-      ms.planner = rm["planner"];
-      ms.replan = rm["replan"];
-      cfg.methods.push_back(ms);
-      rmethods.push_back(rm);
-    }
-    if (ci == 0) {
-      spec.name = r["name"].get<std::string>();
-      spec.description = r["description"].get<std::string>();
-      spec.seed = r["seed"].get<std::uint64_t>();
-      spec.trials = r["trials"].get<int>();
-      for (const auto& m : cfg.methods) spec.methods.push_back(m.label);
-    }
-    ep["max_ticks"] = cfg.episode.max_ticks;
-    cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep},
-                    {"methods", rmethods}};
-    // The stream keys: world and sensor resolved again with paths relative
-    // to the experiment file, as written, so that they do not depend on the
-    // working directory.
-    const json portable = resolve_params(top_specs, top, Location{portable_name, ""}, tables);
-    cfg.world_key = hash_name(portable["world"].dump());
-    cfg.stream_key = hash_name(json{{"world", portable["world"]}, {"sensor", portable["sensor"]}}.dump());
+      const Location mloc = root.child("methods");
+      if (!cdoc.contains("methods")) input_error(root, "missing \"methods\": a list of methods");
+      const json& methods = cdoc["methods"];
+      if (!methods.is_array() || methods.empty())
+        input_error(mloc, "expected a non-empty list of methods");
+      json rmethods = json::array();
+      for (size_t m = 0; m < methods.size(); ++m) {
+        json rm = resolve_params(method_params(), methods[m], mloc.child(m), tables);
+        MethodSpec ms;
+        ms.label = rm["label"].get<std::string>();
+        if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
+        for (const auto& other : cfg.methods)
+          if (other.label == ms.label)
+            input_error(mloc.child(m).child("label"), "label \"" + ms.label + "\" is used twice");
+        ms.estimator = rm["estimator"];
+        ms.risk = rm["risk"];
+        ms.planner = rm["planner"];
+        ms.replan = rm["replan"];
+        cfg.methods.push_back(ms);
+        rmethods.push_back(rm);
+      }
+      if (ci == 0) {
+        spec.name = r["name"].get<std::string>();
+        spec.description = r["description"].get<std::string>();
+        spec.seed = r["seed"].get<std::uint64_t>();
+        spec.trials = r["trials"].get<int>();
+        for (const auto& m : cfg.methods) spec.methods.push_back(m.label);
+      }
+      ep["max_ticks"] = cfg.episode.max_ticks;
+      cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep},
+                      {"methods", rmethods}};
+      // The stream keys: world and sensor resolved again with paths relative
+      // to the experiment file, as written, so that they do not depend on the
+      // working directory.
+      const json portable = resolve_params(top_specs, top, Location{portable_name, ""}, tables);
+      cfg.world_key = hash_name(portable["world"].dump());
+      cfg.stream_key = hash_name(json{{"world", portable["world"]}, {"sensor", portable["sensor"]}}.dump());
     } catch (const InputError& e) {
       // A bad value a variant brought is reported where the variant writes it.
       const std::string& at = e.pointer();
