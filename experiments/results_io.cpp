@@ -94,6 +94,21 @@ std::vector<std::pair<std::string, std::string>> columns_of(sqlite3* db, const s
   return out;
 }
 
+// A read-only URI of a file (RFC 3986 escapes for the characters a URI path cannot hold).
+std::string read_only_uri(const std::string& path) {
+  std::string uri = "file:";
+  for (unsigned char c : fs::absolute(path).string()) {
+    if (c == '%' || c == '?' || c == '#' || c < 0x20 || c >= 0x7f) {
+      char b[4];
+      std::snprintf(b, sizeof b, "%%%02X", c);
+      uri += b;
+    } else {
+      uri += static_cast<char>(c);
+    }
+  }
+  return uri + "?mode=ro";
+}
+
 bool is_header_table(const std::string& t) { return t == "experiment" || t == "configs" || t == "methods"; }
 
 }  // namespace
@@ -139,12 +154,12 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
   fs::remove(tmp, ec);
   try {
     {
-      Db db(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+      Db db(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI);  // inputs attach read-only
       db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;", tmp, "cannot write");
       std::string shards;
       for (size_t i = 0; i < inputs.size(); ++i) {
         const std::string& in = inputs[i];
-        db.exec("ATTACH DATABASE " + quote_text(in) + " AS src", in, "cannot read");
+        db.exec("ATTACH DATABASE " + quote_text(read_only_uri(in)) + " AS src", in, "cannot read");
         db.exec("BEGIN", tmp, "cannot write");
         const auto have = tables_of(db.db, "main");
         for (const auto& [table, sql] : tables_of(db.db, "src")) {
@@ -171,7 +186,7 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
         shards += (shards.empty() ? "" : " + ") + (runs[i].shard.empty() ? std::string("all") : runs[i].shard);
       }
       // Indexes of the first input.
-      db.exec("ATTACH DATABASE " + quote_text(inputs[0]) + " AS src", inputs[0], "cannot read");
+      db.exec("ATTACH DATABASE " + quote_text(read_only_uri(inputs[0])) + " AS src", inputs[0], "cannot read");
       {
         std::vector<std::string> idx;
         Stmt st(db.db, "SELECT sql FROM src.sqlite_master WHERE type = 'index' AND sql IS NOT NULL");
