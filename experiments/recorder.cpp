@@ -255,8 +255,11 @@ RecordedRun read_recorded_run(const std::string& path) {
   RecordedRun run;
   sqlite3_stmt* st = nullptr;
   bool found = false;
-  if (sqlite3_prepare_v2(db, "SELECT name, digest, shard, seed, trials FROM experiment WHERE id = 1", -1,
-                         &st, nullptr) == SQLITE_OK &&
+  // Databases written before the shard column read as whole runs.
+  if ((sqlite3_prepare_v2(db, "SELECT name, digest, shard, seed, trials FROM experiment WHERE id = 1", -1,
+                          &st, nullptr) == SQLITE_OK ||
+       sqlite3_prepare_v2(db, "SELECT name, digest, '', seed, trials FROM experiment WHERE id = 1", -1, &st,
+                          nullptr) == SQLITE_OK) &&
       sqlite3_step(st) == SQLITE_ROW) {
     auto text = [&](int c) {
       const unsigned char* t = sqlite3_column_text(st, c);

@@ -194,6 +194,9 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
         for (const auto& sql : idx) db.exec(sql, inputs[0], "cannot copy an index");
       }
       db.exec("DETACH DATABASE src", inputs[0], "cannot close");
+      const auto cols = columns_of(db.db, "main", "experiment");
+      if (std::none_of(cols.begin(), cols.end(), [](const auto& c) { return c.first == "shard"; }))
+        db.exec("ALTER TABLE experiment ADD COLUMN shard TEXT", tmp, "cannot write");
       db.exec("UPDATE experiment SET shard = " + quote_text("merged: " + shards), tmp, "cannot write");
       db.exec("PRAGMA journal_mode=WAL", tmp, "cannot write");
     }
