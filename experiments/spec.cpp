@@ -143,6 +143,27 @@ struct Axis {
   std::vector<std::string> labels;
 };
 
+// The first token of a JSON pointer ("/world/width" -> "world").
+std::string first_token(const std::string& ptr) {
+  const auto p = ptr.find('/', 1);
+  std::string t = ptr.substr(1, p == std::string::npos ? std::string::npos : p - 1), out;
+  for (size_t i = 0; i < t.size(); ++i) {  // unescape ~1 and ~0 (RFC 6901)
+    if (t[i] == '~' && i + 1 < t.size() && (t[i + 1] == '0' || t[i + 1] == '1')) {
+      out += t[i + 1] == '1' ? '/' : '~';
+      ++i;
+    } else {
+      out += t[i];
+    }
+  }
+  return out;
+}
+
+// A configuration axis cannot change what belongs to the whole experiment.
+void check_not_fixed(const std::string& ptr, const Location& at, const char* axis) {
+  if (std::find(kFixedKeys.begin(), kFixedKeys.end(), first_token(ptr)) != kFixedKeys.end())
+    input_error(at, "'" + first_token(ptr) + "' belongs to the experiment; " + axis + " cannot change it");
+}
+
 Axis zip_axis(const json& zip, const Location& at) {
   Axis axis;
   if (!zip.is_object() || zip.empty())
@@ -153,6 +174,7 @@ Axis zip_axis(const json& zip, const Location& at) {
     const Location here = at.child(it.key());
     if (it.key() != "label" && (it.key().empty() || it.key()[0] != '/'))
       input_error(here, "a zip key is a JSON pointer (\"/world/width\") or \"label\"");
+    if (it.key() != "label") check_not_fixed(it.key(), here, "a zip");
     if (!it->is_array() || it->empty()) input_error(here, "expected a non-empty list of values");
     if (first) n = it->size(), first = false;
     if (it->size() != n)
@@ -185,6 +207,7 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
     const Location here = at.child(it.key());
     if (it.key().empty() || it.key()[0] != '/')
       input_error(here, "a sweep key is a JSON pointer such as \"/world/dynamic_obstacles/count\"");
+    check_not_fixed(it.key(), here, "a sweep");
     if (!it->is_array() || it->empty()) input_error(here, "expected a non-empty list of values");
     Axis axis;
     for (const auto& v : *it) {
@@ -194,13 +217,6 @@ std::vector<Axis> sweep_axes(const json& sweep, const Location& at) {
     axes.push_back(std::move(axis));
   }
   return axes;
-}
-
-
-// The first token of a JSON pointer ("/world/width" -> "world").
-std::string first_token(const std::string& ptr) {
-  const auto p = ptr.find('/', 1);
-  return json::json_pointer(p == std::string::npos ? ptr : ptr.substr(0, p)).back();
 }
 
 // True when `a` is `b` or one of its ancestors (token-wise).
@@ -240,8 +256,7 @@ Axis variants_axis(const json& variants, const Location& at) {
       } catch (const json::exception&) {
         input_error(loc, "not a JSON pointer");
       }
-      if (std::find(kFixedKeys.begin(), kFixedKeys.end(), first_token(it.key())) != kFixedKeys.end())
-        input_error(loc, "'" + first_token(it.key()) + "' belongs to the experiment; a variant cannot change it");
+      check_not_fixed(it.key(), loc, "a variant");
     }
     axis.assignments.push_back(set);
     axis.labels.push_back(label);

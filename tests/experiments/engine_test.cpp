@@ -147,6 +147,10 @@ TEST(Variants, BadVariantsNameTheirPointer) {
               HasSubstr("/variants/0/set/~1wrld: unknown key 'wrld' (did you mean 'world'?)"));
   EXPECT_THAT(with(R"([{"label": "a", "sets": {}}])"), HasSubstr("/variants/0/sets: unknown key 'sets' (did you mean 'set'?)"));
   EXPECT_THAT(with(R"([])"), HasSubstr("/variants: expected a non-empty list"));
+  EXPECT_THAT(with(R"([{"label": "a", "set": {"/a~2": 1}}])"), HasSubstr("/variants/0/set/~1a~02: not a JSON pointer"));
+  // A sweep cannot change the experiment's own keys either (it would be ignored).
+  EXPECT_THAT(load_error("{" + kBase + R"(, "sweep": {"/trials": [1, 2]}})"),
+              HasSubstr("/sweep/~1trials: 'trials' belongs to the experiment; a sweep cannot change it"));
 }
 
 TEST(Variants, ValidateCountsConfigurationsAndTrials) {
