@@ -403,6 +403,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   base.erase("tables");
 
   const std::string portable_name = std::filesystem::path(file).filename().string();
+  std::string digest_configs;  // the configurations with portable paths, for the digest
   std::vector<size_t> idx(axes.size(), 0);
   for (int ci = 0;; ++ci) {
     ConfigSpec cfg;
@@ -500,6 +501,10 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       const json portable = resolve_params(top_specs, top, Location{portable_name, ""}, tables);
       cfg.world_key = hash_name(portable["world"].dump());
       cfg.stream_key = hash_name(json{{"world", portable["world"]}, {"sensor", portable["sensor"]}}.dump());
+    json digest_cfg = cfg.resolved;
+    digest_cfg["world"] = portable["world"];
+    digest_cfg["sensor"] = portable["sensor"];
+    digest_configs += (ci ? "," : "") + digest_cfg.dump();
     } catch (const InputError& e) {
       // A bad value a variant brought is reported where the variant writes it.
       const std::string& at = e.pointer();
@@ -591,9 +596,15 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     }
   }
 
-  json all = json::array();
-  for (const auto& c : spec.configs) all.push_back(c.resolved);
-  spec.digest = config_digest(spec.seed, spec.trials, all);
+  // The digest is config_digest(seed, trials, configurations) with map paths
+  // as written in the file (relative to it), so that shards run from other
+  // directories or checkouts merge; it is built as text to hold no second
+  // copy of every configuration (nlohmann's dump: sorted keys, no spaces).
+  const std::string text = "{\"configs\":[" + digest_configs + "],\"seed\":" + json(spec.seed).dump() +
+                           ",\"trials\":" + json(spec.trials).dump() + "}";
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash_name(text)));
+  spec.digest = hex;
   return spec;
 }
 

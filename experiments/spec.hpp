@@ -70,7 +70,8 @@ struct ExperimentSpec {
   std::vector<std::string> methods;  // labels, the same in every configuration
   std::vector<TableSpec> tables;
   json source;         // the file's JSON with the command-line overrides applied
-  std::string digest;  // hash of the resolved configurations, for resume checks
+  std::string digest;  // hash of the seed, trials and resolved configurations (map paths as
+                       // written in the file), for resume and merge checks
 };
 
 /// Command-line overrides: --trials and --set /pointer=value.

@@ -347,6 +347,29 @@ TEST(Shards, MergeCopiesEveryTableEvenOneTheFirstInputLacks) {
   sqlite3_close(db);
 }
 
+TEST(Shards, ShardsRunFromOtherDirectoriesMerge) {
+  // A map world's path resolves against the experiment file as it is named:
+  // the digest uses the path as written in the file, so these two shards are
+  // one experiment although one names the file relatively, the other absolutely.
+  const auto dir = fresh_dir("shards-cwd");
+  const std::string bin = FORESIGHT_BINARY;
+  const std::string rel = "experiments/examples/movingai_moving_obstacles.json";
+  const std::string one = "cd '" + std::string(FORESIGHT_SOURCE_DIR) + "' && '" + bin + "' run " + rel + " --out " +
+                          q(dir / "s1") + " -q --trials 2 --shard 1/2 >/dev/null 2>&1";
+  const std::string two = "cd " + q(dir) + " && '" + bin + "' run '" + source(rel) + "' --out s2 -q --trials 2 --shard 2/2 >/dev/null 2>&1";
+  ASSERT_EQ(std::system(one.c_str()), 0);
+  ASSERT_EQ(std::system(two.c_str()), 0);
+  fs::create_directories(dir / "all");
+  const auto m = run_cli("merge " + q(dir / "all" / "results.db") + " " + q(dir / "s1" / "results.db") + " " +
+                             q(dir / "s2" / "results.db"),
+                         dir);
+  ASSERT_EQ(m.status, 0) << m.err;
+  EXPECT_THAT(m.out, HasSubstr("8 rows from 2 database(s)"));
+  const auto r = run_cli("summary " + q(dir / "all"), dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(json::parse(slurp(dir / "all" / "summary.json"))["completeness"]["complete"].get<bool>());
+}
+
 TEST(Shards, BadShardIsAnInputError) {
   const auto dir = fresh_dir("bad-shard");
   for (const char* bad : {"0/3", "4/3", "a/b", "3", "1/0", "1/3x"}) {
