@@ -10,6 +10,7 @@
 #include <sqlite3.h>
 
 #include "core/error.hpp"
+#include "experiments/episode.hpp"
 
 #include "foresight_version.hpp"
 
@@ -43,6 +44,8 @@ CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, 
 CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL, windows INTEGER,
   ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER,
   PRIMARY KEY (scene, filter));
+CREATE TABLE episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
+  format TEXT, data BLOB, PRIMARY KEY (config, trial, method));
 )sql";
 
 RecordHeader header_of(const ExperimentSpec& spec) {  // its digest is spec.digest, computed alike
@@ -141,12 +144,27 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
                      &insert_tracking_, nullptr);
   sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
                      &insert_pedestrians_, nullptr);
+  sqlite3_prepare_v2(db_, "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)", -1, &insert_episode_,
+                     nullptr);
+}
+
+void Recorder::add_episode(int config, int trial, int method, const std::string& episode_text) {
+  const std::string blob = deflate_text(episode_text);  // outside the lock
+  std::lock_guard<std::mutex> lock(mutex_);
+  sqlite3_stmt* st = insert_episode_;
+  sqlite3_bind_int(st, 1, config);
+  sqlite3_bind_int(st, 2, trial);
+  sqlite3_bind_int(st, 3, method);
+  sqlite3_bind_text(st, 4, kEpisodeFormat, -1, SQLITE_STATIC);
+  sqlite3_bind_blob(st, 5, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+  finish(st);
 }
 
 Recorder::~Recorder() {
   sqlite3_finalize(insert_);
   sqlite3_finalize(insert_tracking_);
   sqlite3_finalize(insert_pedestrians_);
+  sqlite3_finalize(insert_episode_);
   if (db_) sqlite3_close(db_);
 }
 

@@ -13,6 +13,8 @@
 //          the scenarios and methods the filters)
 //   pedestrian_scores(scene, filter, windows, ade, fde, ade_ci95_half, fde_ci95_half,
 //          faults)   (pedestrian studies; filter -1 is the constant-velocity baseline)
+//   episodes(config, trial, method, format, data BLOB)   (recorded per-tick traces,
+//          experiments/episode.hpp)
 // Each row is committed on its own as it finishes.
 #pragma once
 
@@ -59,6 +61,8 @@ class Recorder {
   void add(const TrialResult& r);
   void add(const TrackingRun& r);
   void add(const PedestrianScore& r);
+  /// Stores one recorded episode (episode_text of experiments/episode.hpp), compressed.
+  void add_episode(int config, int trial, int method, const std::string& episode_text);
 
  private:
   void exec(const char* sql);
@@ -67,6 +71,7 @@ class Recorder {
   sqlite3_stmt* insert_ = nullptr;
   sqlite3_stmt* insert_tracking_ = nullptr;
   sqlite3_stmt* insert_pedestrians_ = nullptr;
+  sqlite3_stmt* insert_episode_ = nullptr;
   std::mutex mutex_;
 };
 

@@ -8,6 +8,8 @@
 #include <mutex>
 #include <thread>
 
+#include "experiments/episode.hpp"
+
 namespace foresight::experiments {
 
 void parallel_for(long long total, int jobs, const std::function<void(long long)>& task,
@@ -50,7 +52,8 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
 }
 
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
-                                        int jobs, Recorder* recorder, const ProgressFn& progress) {
+                                        int jobs, Recorder* recorder, const ProgressFn& progress,
+                                        int record_trials) {
   const long long methods = static_cast<long long>(spec.methods.size());
   const long long per_config = static_cast<long long>(spec.trials) * methods;
   const long long total = per_config * static_cast<long long>(spec.configs.size());
@@ -62,8 +65,15 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
         const long long rest = i % per_config;
         const int trial = static_cast<int>(rest / methods);
         const int method = static_cast<int>(rest % methods);
-        results[static_cast<size_t>(i)] = run_trial(plugins, spec, config, trial, method);
-        if (recorder) recorder->add(results[static_cast<size_t>(i)]);
+        TrialResult& r = results[static_cast<size_t>(i)];
+        if (recorder && trial < record_trials) {
+          EpisodeTrace trace;
+          r = run_trial(plugins, spec, config, trial, method, &trace);
+          recorder->add_episode(config, trial, method, episode_text(trace, r));
+        } else {
+          r = run_trial(plugins, spec, config, trial, method);
+        }
+        if (recorder) recorder->add(r);
       },
       progress);
   return results;

@@ -23,9 +23,12 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
                   const ProgressFn& progress);
 
 /// Runs every (configuration, trial, method) of `spec` on `jobs` threads.
-/// Results come back ordered by (configuration, trial, method).
+/// Results come back ordered by (configuration, trial, method). Trials
+/// 0 .. record_trials - 1 of every configuration also store their episodes
+/// (every method) in `recorder`.
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
-                                        int jobs, Recorder* recorder, const ProgressFn& progress);
+                                        int jobs, Recorder* recorder, const ProgressFn& progress,
+                                        int record_trials = 0);
 
 /// Progress on stderr: a bar when stderr is a terminal, plain lines every
 /// few seconds otherwise.

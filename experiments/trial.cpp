@@ -9,12 +9,58 @@
 #include "core/forecast.hpp"
 #include "core/random.hpp"
 #include "core/timer.hpp"
+#include "experiments/episode.hpp"
 #include "experiments/summary.hpp"
 
 namespace foresight::experiments {
 
+namespace {
+// One tick of a recorded episode: what the robot saw and did before moving.
+void record_tick(EpisodeTrace& trace, int tick, Cell robot, const worlds::World& world,
+                 const std::vector<Measurement>& z, const Forecast& forecast,
+                 const planners::RiskMap& risk_map, bool replanned, const planners::PlanResult& plan,
+                 const std::vector<planners::PathStep>& current, size_t at) {
+  TraceTick& t = trace.ticks.emplace_back();
+  t.tick = tick;
+  t.robot = robot;
+  for (const auto& o : world.obstacles()) {
+    t.truth.push_back(static_cast<float>(o.p.x()));
+    t.truth.push_back(static_cast<float>(o.p.y()));
+  }
+  for (const auto& m : z) {
+    t.measured.push_back(static_cast<float>(m.id));
+    t.measured.push_back(static_cast<float>(m.z.x()));
+    t.measured.push_back(static_cast<float>(m.z.y()));
+  }
+  for (int i = 0; i < forecast.count(); ++i) {
+    if (!forecast.valid(i)) {
+      t.estimate.insert(t.estimate.end(), 5, std::nanf(""));
+      continue;
+    }
+    const Vec2& m = forecast.mean(0, i);
+    const Mat2& c = forecast.cov(0, i);
+    for (double v : {m.x(), m.y(), c(0, 0), c(0, 1), c(1, 1)}) t.estimate.push_back(static_cast<float>(v));
+  }
+  const Grid& grid = world.grid();
+  for (int cell = 0; cell < grid.size(); ++cell) {
+    if (grid.blocked(cell)) continue;
+    for (int k = 0; k < risk_map.layers(); ++k)
+      if (risk_map.blocked(cell, k)) {
+        t.blocked.push_back(cell);
+        t.blocked.push_back(k);
+        break;
+      }
+  }
+  t.replanned = replanned;
+  if (replanned) {
+    t.status = planners::status_name(plan.status);
+    for (size_t i = at; i < current.size(); ++i) t.plan.push_back(current[i].cell);
+  }
+}
+}  // namespace
+
 TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int config, int trial,
-                      int method) {
+                      int method, EpisodeTrace* trace) {
   const ConfigSpec& cfg = spec.configs[static_cast<size_t>(config)];
   const MethodSpec& ms = cfg.methods[static_cast<size_t>(method)];
   TrialResult res;
@@ -48,6 +94,16 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
                     derive_seed(spec.seed, ucfg, utrial, "estimator")});
   const bool needs_truth = estimator->capabilities().needs_truth;
   const int horizon = risk->horizon();
+  if (trace) {
+    *trace = EpisodeTrace{};
+    trace->width = grid.width();
+    trace->height = grid.height();
+    trace->start = world.start();
+    trace->goal = world.goal();
+    trace->horizon = horizon;
+    for (int c = 0; c < grid.size(); ++c)
+      if (grid.blocked(c)) trace->statics.push_back(c);
+  }
 
   std::vector<Measurement> z;
   TruthWindow truth;
@@ -94,7 +150,8 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
     risk->build(grid, forecast, risk_map);
     res.risk_time_ms += risk_clock.elapsed_ms();
     // 4. Plan.
-    if (policy->should_replan(current, at, risk_map)) {
+    const bool replanned = policy->should_replan(current, at, risk_map);
+    if (replanned) {
       planner->solve({robot, goal, tick}, risk_map, limit, plan);
       ++res.plans;
       res.planning_time_ms_total += plan.stats.time_ms;
@@ -108,6 +165,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
         at = 0;
       }
     }
+    if (trace) record_tick(*trace, tick, robot, world, z, forecast, risk_map, replanned, plan, current, at);
     // 5. Move.
     Cell next = robot;
     if (at + 1 < current.size()) {
@@ -140,6 +198,14 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
       res.failure = "collision";
       res.ticks = tick + 1;
       break;
+    }
+  }
+  if (trace) {
+    trace->last.tick = res.ticks;
+    trace->last.robot = robot;
+    for (const auto& o : world.obstacles()) {
+      trace->last.truth.push_back(static_cast<float>(o.p.x()));
+      trace->last.truth.push_back(static_cast<float>(o.p.y()));
     }
   }
   res.tracking_rmse = err_count ? std::sqrt(sq_err / static_cast<double>(err_count)) : 0.0;

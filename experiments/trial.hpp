@@ -50,8 +50,12 @@ struct TrialResult {
   std::vector<float> plan_times_ms;  // every planning call
 };
 
-/// Runs one trial of method `method` of configuration `config`.
+struct EpisodeTrace;  // experiments/episode.hpp
+
+/// Runs one trial of method `method` of configuration `config`. With `trace`,
+/// also records every tick into it (nothing is recorded, copied or allocated
+/// for it when `trace` is null); the result is the same either way.
 TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int config, int trial,
-                      int method);
+                      int method, EpisodeTrace* trace = nullptr);
 
 }  // namespace foresight::experiments
