@@ -1,10 +1,14 @@
+# Reports and figures (docs/report.md): zlib for stored episodes, Cairo (libcairo2-dev) for PNG figures.
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp run.cpp track.cpp tracking.cpp
-            pedestrians.cpp tools.cpp)
+            pedestrians.cpp tools.cpp episode.cpp plot.cpp report.cpp render.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
          SQLite::SQLite3 Threads::Threads
-  PRIVATE Boost::program_options foresight_warnings)
+  PRIVATE Boost::program_options ZLIB::ZLIB PkgConfig::CAIRO foresight_warnings)
 # The version recorded with results: project version and `git describe`, refreshed at every build.
 add_custom_target(foresight_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}

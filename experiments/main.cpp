@@ -1,12 +1,14 @@
 // The foresight command line (DESIGN.md §4).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include <boost/program_options.hpp>
@@ -18,7 +20,9 @@
 #include "experiments/spec.hpp"
 #include "experiments/summary.hpp"
 #include "experiments/track.hpp"
+#include "experiments/episode.hpp"
 #include "experiments/pedestrians.hpp"
+#include "experiments/report.hpp"
 #include "experiments/tracking.hpp"
 #include "experiments/tools.hpp"
 
@@ -31,7 +35,10 @@ namespace {
 
 const char* kUsage =
     "usage: foresight COMMAND ...\n"
-    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force]\n"
+    "  run EXP.json --out DIR [--trials N] [--jobs N] [--set /pointer=value]... [--force] [--record N]\n"
+    "  replay DIR --trial T [--config C] [--method LABEL]\n"
+    "  report DIR\n"
+    "  render DIR --trial T [--config C] [--methods A,B] --out FIG.svg|FIG.png\n"
     "  validate EXP.json [--trials N] [--set /pointer=value]...\n"
     "  list [--json | --markdown]\n"
     "  track --estimator NAME --measurements FILE.csv [--set k=v]... [--predict K] [--dt S]\n"
@@ -180,9 +187,13 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   opts.add_options()("out,o", po::value<std::string>(), "results directory")(
       "jobs,j", po::value<int>()->default_value(cores), "worker threads")(
-      "force", "overwrite an existing results database")("quiet,q", "no progress output");
+      "force", "overwrite an existing results database")("quiet,q", "no progress output")(
+      "record", po::value<int>()->default_value(0),
+      "store the per-tick episodes of the first N trials of every configuration (docs/report.md)");
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
+  const int record = vm["record"].as<int>();
+  if (record < 0) throw InputError("--record", "expected a number of trials >= 0");
   const Study study = load_study(vm, plugins);
   std::optional<ExperimentSpec> planning;
   if (!study.any()) planning.emplace(load(vm, plugins));
@@ -225,7 +236,7 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     std::vector<TrialResult> results;
     {
       Recorder recorder(db.string(), spec, command);
-      results = run_experiment(plugins, spec, jobs, &recorder, progress);
+      results = run_experiment(plugins, spec, jobs, &recorder, progress, record);
     }
     summary = summarize(spec, results);
     md = summary_markdown(spec, summary);
@@ -274,6 +285,172 @@ int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
   return 0;
 }
 
+// The results database of a results directory, which must exist.
+std::string results_db(const std::string& dir) {
+  const fs::path db = fs::path(dir) / "results.db";
+  std::error_code ec;
+  if (!fs::is_regular_file(db, ec)) throw InputError(db.string(), "no results database there");
+  return db.string();
+}
+
+// --config: an index or a configuration label.
+int config_index(const po::variables_map& vm, const ExperimentSpec& spec) {
+  if (!vm.count("config")) return 0;
+  const std::string c = vm["config"].as<std::string>();
+  for (const auto& cfg : spec.configs)
+    if (cfg.label == c || std::to_string(cfg.index) == c) return cfg.index;
+  throw InputError("--config", "no configuration '" + c + "' (expected 0.." +
+                                   std::to_string(spec.configs.size() - 1) + " or a label)");
+}
+
+int trial_index(const po::variables_map& vm, const ExperimentSpec& spec) {
+  if (!vm.count("trial")) throw Usage("missing --trial T");
+  const int t = vm["trial"].as<int>();
+  if (t < 0 || t >= spec.trials)
+    throw InputError("--trial", "expected 0.." + std::to_string(spec.trials - 1) + ", got " + std::to_string(t));
+  return t;
+}
+
+int method_index(const ExperimentSpec& spec, const std::string& label, const char* option) {
+  for (size_t m = 0; m < spec.methods.size(); ++m)
+    if (spec.methods[m] == label) return static_cast<int>(m);
+  std::string known;
+  for (const auto& m : spec.methods) known += (known.empty() ? "" : ", ") + m;
+  throw InputError(option, "no method '" + label + "' (the methods: " + known + ")");
+}
+
+std::string result_text(const TrialResult& r) {
+  return (r.success ? std::string("success") : r.failure) + ", " + std::to_string(r.ticks) + " ticks, path length " +
+         fixed(r.path_length, 2);
+}
+
+int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight replay");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
+      "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)")(
+      "method", po::value<std::string>(), "one method's label (default: every method)");
+  po::positional_options_description pos;
+  pos.add("dir", 1);
+  const po::variables_map vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  const std::string db = results_db(vm["dir"].as<std::string>());
+  const ExperimentSpec spec = load_recorded_experiment(db, plugins);
+  const int config = config_index(vm, spec), trial = trial_index(vm, spec);
+  std::vector<int> methods;
+  if (vm.count("method")) methods.push_back(method_index(spec, vm["method"].as<std::string>(), "--method"));
+  else
+    for (size_t m = 0; m < spec.methods.size(); ++m) methods.push_back(static_cast<int>(m));
+  const auto rows = read_trials(db);
+  const auto stored = list_episodes(db);
+  bool all_match = true;
+  for (int m : methods) {
+    EpisodeTrace trace;
+    const TrialResult r = run_trial(plugins, spec, config, trial, m, &trace);
+    std::cout << spec.methods[static_cast<size_t>(m)] << ": " << result_text(r);
+    const TrialResult* rec = nullptr;
+    for (const auto& row : rows)
+      if (row.config == config && row.trial == trial && row.method == m) rec = &row;
+    if (!rec) {
+      std::cout << "; no recorded row to compare with";
+    } else if (rec->success == r.success && rec->failure == r.failure && rec->ticks == r.ticks &&
+               std::fabs(rec->path_length - r.path_length) < 1e-9) {
+      std::cout << "; equals the recorded row";
+    } else {
+      all_match = false;
+      std::cout << "; DIFFERS from the recorded row (" << result_text(*rec) << ")";
+    }
+    const bool have = std::any_of(stored.begin(), stored.end(), [&](const EpisodeKey& k) {
+      return k.config == config && k.trial == trial && k.method == m;
+    });
+    if (!have) {
+      store_episode(db, {config, trial, m}, episode_text(trace, r));
+      std::cout << "; episode recorded";
+    } else {
+      std::cout << "; episode already recorded";
+    }
+    std::cout << "\n";
+  }
+  if (!all_match) {
+    std::cerr << "foresight: replay: the re-run differs from the recorded result (not deterministic?)\n";
+    return 1;
+  }
+  return 0;
+}
+
+int cmd_report(const std::vector<std::string>& args) {
+  po::options_description opts("foresight report");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory");
+  po::positional_options_description pos;
+  pos.add("dir", 1);
+  const po::variables_map vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  const std::string dir = vm["dir"].as<std::string>();
+  ReportInfo info;
+  const std::string html = make_report(dir, ReportOptions{}, &info);
+  const fs::path out = fs::path(dir) / "report.html";
+  write_file_atomic(out, html);
+  std::cout << "wrote " << out.string() << " (" << info.bytes << " bytes, " << info.episodes_inlined
+            << " episode(s) inlined";
+  if (info.episodes_left_out) std::cout << ", " << info.episodes_left_out << " left out";
+  std::cout << ")\n";
+  return 0;
+}
+
+int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight render");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
+      "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)")(
+      "methods", po::value<std::string>(), "comma-separated method labels (default: every method)")(
+      "out,o", po::value<std::string>(), "FIG.svg or FIG.png");
+  po::positional_options_description pos;
+  pos.add("dir", 1);
+  const po::variables_map vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    std::cout << opts;
+    return 0;
+  }
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  if (!vm.count("out")) throw Usage("missing --out FIG.svg|FIG.png");
+  const std::string out = vm["out"].as<std::string>();
+  const std::string ext = fs::path(out).extension().string();
+  if (ext != ".svg" && ext != ".png") throw InputError(out, "expected a file name ending in .svg or .png");
+  const std::string db = results_db(vm["dir"].as<std::string>());
+  const ExperimentSpec spec = load_recorded_experiment(db, plugins);
+  const int config = config_index(vm, spec), trial = trial_index(vm, spec);
+  std::vector<int> methods;
+  if (vm.count("methods")) {
+    std::stringstream ss(vm["methods"].as<std::string>());
+    std::string label;
+    while (std::getline(ss, label, ',')) methods.push_back(method_index(spec, label, "--methods"));
+  } else {
+    for (size_t m = 0; m < spec.methods.size(); ++m) methods.push_back(static_cast<int>(m));
+  }
+  std::vector<json> episodes;
+  std::vector<std::string> labels;
+  for (int m : methods) {
+    auto e = load_episode(db, {config, trial, m});
+    if (!e) {  // not recorded: re-run it
+      EpisodeTrace trace;
+      const TrialResult r = run_trial(plugins, spec, config, trial, m, &trace);
+      e = episode_json(trace, r);
+    }
+    episodes.push_back(std::move(*e));
+    labels.push_back(spec.methods[static_cast<size_t>(m)]);
+  }
+  write_figure(out, episodes, labels,
+               spec.name + " · " + spec.configs[static_cast<size_t>(config)].label + " · trial " + std::to_string(trial));
+  std::cout << "wrote " << out << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -291,6 +468,9 @@ int main(int argc, char** argv) {
     if (cmd == "track") return cmd_track(args, plugins);
     if (cmd == "plan") return cmd_plan(args, plugins);
     if (cmd == "scen") return cmd_scen(args, plugins);
+    if (cmd == "replay") return cmd_replay(args, plugins);
+    if (cmd == "report") return cmd_report(args);
+    if (cmd == "render") return cmd_render(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;
