@@ -421,20 +421,32 @@ void thin(json& ep, size_t stride) {
 }
 
 // Recorded episodes of results.db, ready for the viewer, within the byte budget:
-// a trial larger than a third of it keeps every k-th tick; trials beyond it are left out.
+// trial 0 of every configuration first, then trial 1, ...; a trial larger than
+// its share of the budget (budget / max(3, configurations)) keeps every k-th
+// tick; trials beyond the budget are left out (and not even decompressed).
 json inline_episodes(const fs::path& db, const json& summary, const ReportOptions& o, ReportInfo& info) {
   json out = json::array();
   if (!fs::exists(db)) return out;
   const auto keys = list_episodes(db.string());
-  std::map<std::pair<int, int>, std::vector<EpisodeKey>> trials;
-  for (const auto& k : keys) trials[{k.config, k.trial}].push_back(k);
+  std::map<std::pair<int, int>, std::vector<EpisodeKey>> trials;  // (trial, config) -> methods
+  std::set<int> with_episodes;
+  for (const auto& k : keys) {
+    trials[{k.trial, k.config}].push_back(k);
+    with_episodes.insert(k.config);
+  }
   std::vector<std::string> methods, configs;
   for (const auto& m : summary.value("methods", json::array())) methods.push_back(m.get<std::string>());
   for (const auto& c : summary.value("configs", json::array())) configs.push_back(c.value("label", ""));
+  const size_t share = o.episode_budget_bytes / std::max<size_t>(3, with_episodes.size());
   size_t bytes = 0;
-  for (const auto& [ct, ks] : trials) {
-    json entry = {{"config", ct.first}, {"trial", ct.second},
-                  {"label", ct.first < static_cast<int>(configs.size()) ? configs[static_cast<size_t>(ct.first)] : ""},
+  for (const auto& [tc, ks] : trials) {
+    if (bytes + 4096 > o.episode_budget_bytes) {
+      info.episodes_left_out += static_cast<int>(ks.size());
+      continue;
+    }
+    const int config = tc.second;
+    json entry = {{"config", config}, {"trial", tc.first},
+                  {"label", config < static_cast<int>(configs.size()) ? configs[static_cast<size_t>(config)] : ""},
                   {"methods", json::array()}};
     for (const auto& k : ks) {
       auto e = load_episode(db.string(), k);
@@ -446,8 +458,8 @@ json inline_episodes(const fs::path& db, const json& summary, const ReportOption
     }
     size_t size = entry.dump().size();
     entry["stride"] = 1;
-    if (size > o.episode_budget_bytes / 3) {
-      const size_t stride = (size + o.episode_budget_bytes / 6 - 1) / (o.episode_budget_bytes / 6);
+    if (size > share) {
+      const size_t stride = (size + share - 1) / share;
       for (auto& m : entry["methods"]) thin(m, stride);
       entry["stride"] = stride;
       size = entry.dump().size();
@@ -460,6 +472,9 @@ json inline_episodes(const fs::path& db, const json& summary, const ReportOption
     info.episodes_inlined += static_cast<int>(ks.size());
     out.push_back(std::move(entry));
   }
+  std::sort(out.begin(), out.end(), [](const json& a, const json& b) {
+    return std::pair(a["config"].get<int>(), a["trial"].get<int>()) < std::pair(b["config"].get<int>(), b["trial"].get<int>());
+  });
   return out;
 }
 
