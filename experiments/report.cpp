@@ -106,6 +106,8 @@ if(data.length){
   data.forEach(function(e,i){var o=document.createElement('option');o.value=i;
     var fails=e.methods.filter(function(m){return !m.result.success;}).map(function(m){return m.method;});
     o.textContent=e.label+' · trial '+e.trial+(e.stride>1?' · thinned':'')+(fails.length?' (fails: '+fails.join(', ')+')':'');sel.appendChild(o);});
+  var pick=/ep=(\d+)/.exec(location.hash+location.search);  // #ep=I opens recorded trial I
+  if(pick){cur=Math.min(+pick[1],data.length-1);sel.value=cur;}
   sel.onchange=function(){cur=+sel.value;build();};
   document.getElementById('play').onclick=play;
   document.getElementById('back').onclick=function(){step(-1);};
