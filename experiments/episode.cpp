@@ -134,7 +134,7 @@ std::string deflate_text(const std::string& text) {
   uLongf n = compressBound(static_cast<uLong>(text.size()));
   std::string out(n, '\0');
   if (compress2(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(text.data()),
-                static_cast<uLong>(text.size()), 6) != Z_OK)
+                static_cast<uLong>(text.size()), 1) != Z_OK)
     throw std::runtime_error("zlib: compression failed");
   out.resize(n);
   return out;

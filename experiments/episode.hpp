@@ -49,7 +49,7 @@ std::string episode_text(const EpisodeTrace& e, const TrialResult& r);
 /// The same, parsed.
 json episode_json(const EpisodeTrace& e, const TrialResult& r);
 
-/// zlib compression of `text` and back. inflate throws std::runtime_error on corrupt data.
+/// zlib compression of `text` (level 1: recording speed over size) and back. inflate throws std::runtime_error on corrupt data.
 std::string deflate_text(const std::string& text);
 std::string inflate_text(const std::string& data);
 
