@@ -197,6 +197,7 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   const Study study = load_study(vm, plugins);
   std::optional<ExperimentSpec> planning;
   if (!study.any()) planning.emplace(load(vm, plugins));
+  else if (record > 0) throw InputError("--record", "episodes are recorded for planning experiments only, not studies");
   if (!vm.count("out")) throw Usage("missing --out DIR");
   const int jobs = vm["jobs"].as<int>();
   if (jobs < 1) throw InputError("--jobs", "expected at least 1 job");

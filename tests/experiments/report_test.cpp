@@ -206,12 +206,14 @@ TEST(Episodes, ReplayAndRenderRejectBadInput) {
        {"replay '" + out + "' --trial 9", "replay '" + out + "' --trial 0 --method nope",
         "replay '" + out + "' --trial 0 --config 7", "replay '" + (dir / "none").string() + "' --trial 0",
         "render '" + out + "' --trial 0 --out '" + (dir / "fig.gif").string() + "'",
-        "report '" + (dir / "none").string() + "'"}) {
+        "report '" + (dir / "none").string() + "'",
+        "run '" + source("tests/data/tracking_small.json") + "' --out '" + (dir / "study").string() + "' --record 1"}) {
     const auto r = run_cli(args, dir);
     EXPECT_EQ(r.status, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
   EXPECT_FALSE(fs::exists(dir / "fig.gif"));
+  EXPECT_FALSE(fs::exists(dir / "study" / "results.db"));
 }
 
 TEST(Report, IsOneSelfContainedPageWithChartsAndEpisodes) {
