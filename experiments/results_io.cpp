@@ -150,6 +150,12 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
     runs.push_back(std::move(r));
   }
 
+  // The output's directory is made when missing (merge OUT/results.db, then summary OUT).
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty() && !fs::exists(parent, ec)) {
+    fs::create_directories(parent, ec);
+    if (ec) throw InputError(parent.string(), "cannot create the output's directory: " + ec.message());
+  }
   const std::string tmp = out + ".tmp-" + std::to_string(::getpid());
   fs::remove(tmp, ec);
   try {

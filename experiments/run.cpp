@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "experiments/episode.hpp"
 
 namespace foresight::experiments {
 
@@ -52,8 +53,26 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
   if (error) std::rethrow_exception(error);
 }
 
+namespace {
+// One trial, its row (and, for trials below record_trials, its episode) stored in `recorder`.
+TrialResult run_recorded(const Plugins& plugins, const ExperimentSpec& spec, int config, int trial,
+                         int method, Recorder* recorder, int record_trials) {
+  if (recorder && trial < record_trials) {
+    EpisodeTrace trace;
+    TrialResult r = run_trial(plugins, spec, config, trial, method, &trace);
+    recorder->add_episode(config, trial, method, episode_text(trace, r));
+    recorder->add(r);
+    return r;
+  }
+  TrialResult r = run_trial(plugins, spec, config, trial, method);
+  if (recorder) recorder->add(r);
+  return r;
+}
+}  // namespace
+
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
-                                        int jobs, Recorder* recorder, const ProgressFn& progress) {
+                                        int jobs, Recorder* recorder, const ProgressFn& progress,
+                                        int record_trials) {
   const long long methods = static_cast<long long>(spec.methods.size());
   const long long per_config = static_cast<long long>(spec.trials) * methods;
   const long long total = per_config * static_cast<long long>(spec.configs.size());
@@ -65,8 +84,8 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
         const long long rest = i % per_config;
         const int trial = static_cast<int>(rest / methods);
         const int method = static_cast<int>(rest % methods);
-        results[static_cast<size_t>(i)] = run_trial(plugins, spec, config, trial, method);
-        if (recorder) recorder->add(results[static_cast<size_t>(i)]);
+        TrialResult& r = results[static_cast<size_t>(i)];
+        r = run_recorded(plugins, spec, config, trial, method, recorder, record_trials);
       },
       progress);
   return results;
@@ -83,7 +102,7 @@ Shard parse_shard(const std::string& text, const std::string& where) {
 
 long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jobs, const Shard& shard,
                       const std::vector<RecordedRun::Key>& done, Recorder& recorder,
-                      const ProgressFn& progress) {
+                      const ProgressFn& progress, int record_trials) {
   const int methods = static_cast<int>(spec.methods.size());
   std::vector<RecordedRun::Key> todo;
   const long long units = static_cast<long long>(spec.configs.size()) * spec.trials;
@@ -98,7 +117,7 @@ long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jo
       static_cast<long long>(todo.size()), jobs,
       [&](long long i) {
         const auto& k = todo[static_cast<size_t>(i)];
-        recorder.add(run_trial(plugins, spec, k.config, k.trial, k.method));
+        run_recorded(plugins, spec, k.config, k.trial, k.method, &recorder, record_trials);
       },
       progress);
   return static_cast<long long>(todo.size());

@@ -23,9 +23,12 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
                   const ProgressFn& progress);
 
 /// Runs every (configuration, trial, method) of `spec` on `jobs` threads.
-/// Results come back ordered by (configuration, trial, method).
+/// Results come back ordered by (configuration, trial, method). Trials
+/// 0 .. record_trials - 1 of every configuration also store their episodes
+/// (every method) in `recorder`.
 std::vector<TrialResult> run_experiment(const Plugins& plugins, const ExperimentSpec& spec,
-                                        int jobs, Recorder* recorder, const ProgressFn& progress);
+                                        int jobs, Recorder* recorder, const ProgressFn& progress,
+                                        int record_trials = 0);
 
 /// A share of an experiment's (configuration, trial) units: unit
 /// u = configuration * trials + trial belongs to shard k of n (1-based)
@@ -41,10 +44,11 @@ struct Shard {
 Shard parse_shard(const std::string& text, const std::string& where);
 
 /// Runs the rows of `shard` that `done` (sorted, from read_recorded_run) lacks,
-/// recording each as it finishes; keeps no results. Returns the number run.
+/// recording each as it finishes (and the episodes of trials below
+/// record_trials); keeps no results. Returns the number run.
 long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jobs, const Shard& shard,
                       const std::vector<RecordedRun::Key>& done, Recorder& recorder,
-                      const ProgressFn& progress);
+                      const ProgressFn& progress, int record_trials = 0);
 
 /// Progress on stderr: a bar when stderr is a terminal, plain lines every
 /// few seconds otherwise.

@@ -320,9 +320,9 @@ TEST(Shards, MergeCopiesEveryTableEvenOneTheFirstInputLacks) {
     // A table another part of the program may add, in the second input only.
     sqlite3* db = nullptr;
     sqlite3_open((dir / "in1.db").c_str(), &db);
-    ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE episodes (config INTEGER, trial INTEGER, method INTEGER, tick INTEGER, "
+    ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE later_table (config INTEGER, trial INTEGER, method INTEGER, tick INTEGER, "
                                "x INTEGER, PRIMARY KEY (config, trial, method, tick));"
-                               "INSERT INTO episodes VALUES (0, 1, 0, 0, 5), (0, 1, 0, 1, 6);"
+                               "INSERT INTO later_table VALUES (0, 1, 0, 0, 5), (0, 1, 0, 1, 6);"
                                "ALTER TABLE trials ADD COLUMN extra TEXT; UPDATE trials SET extra = 'e';",
                            nullptr, nullptr, nullptr),
               SQLITE_OK);
@@ -339,7 +339,7 @@ TEST(Shards, MergeCopiesEveryTableEvenOneTheFirstInputLacks) {
     sqlite3_finalize(st);
     return n;
   };
-  EXPECT_EQ(count("SELECT sum(x) FROM episodes"), 11);
+  EXPECT_EQ(count("SELECT sum(x) FROM later_table"), 11);
   EXPECT_EQ(count("SELECT count(*) FROM trials WHERE extra = 'e'"),
             static_cast<long long>(read_recorded_run((s.shards[1] / "results.db").string()).rows.size()));
   EXPECT_EQ(count("SELECT count(*) FROM configs"), 2);
