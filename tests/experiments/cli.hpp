@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace foresight::testing {
 
 struct CliResult {
@@ -50,6 +52,23 @@ inline CliResult run_cli(const std::string& args, const std::filesystem::path& s
 
 inline std::string source(const std::string& rel) {
   return std::string(FORESIGHT_SOURCE_DIR) + "/" + rel;
+}
+
+/// `j` without the keys that hold wall-clock timings (any key containing
+/// "time_ms"): timings vary from run to run, everything else must not.
+inline nlohmann::json without_times(const nlohmann::json& j) {
+  if (j.is_object()) {
+    nlohmann::json out = nlohmann::json::object();
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (it.key().find("time_ms") == std::string::npos) out[it.key()] = without_times(it.value());
+    return out;
+  }
+  if (j.is_array()) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& v : j) out.push_back(without_times(v));
+    return out;
+  }
+  return j;
 }
 
 }  // namespace foresight::testing

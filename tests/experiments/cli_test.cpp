@@ -16,22 +16,6 @@ namespace {
 
 const std::string kTiny = source("tests/experiments/data/tiny.json");
 
-// Timing varies from run to run; everything else must not.
-json without_times(json j) {
-  if (j.is_object()) {
-    json out = json::object();
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (it.key().find("time_ms") == std::string::npos) out[it.key()] = without_times(it.value());
-    return out;
-  }
-  if (j.is_array()) {
-    json out = json::array();
-    for (auto& v : j) out.push_back(without_times(v));
-    return out;
-  }
-  return j;
-}
-
 json run_summary(const std::string& name, const std::string& extra) {
   const auto dir = fresh_dir(name);
   const auto r = run_cli("run '" + kTiny + "' --out '" + (dir / "out").string() + "' " + extra, dir);

@@ -77,21 +77,6 @@ std::vector<std::string> rows_of(const fs::path& db) {
   return out;
 }
 
-json without_times(json j) {
-  if (j.is_object()) {
-    json out = json::object();
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (it.key().find("time_ms") == std::string::npos) out[it.key()] = without_times(it.value());
-    return out;
-  }
-  if (j.is_array()) {
-    json out = json::array();
-    for (auto& v : j) out.push_back(without_times(v));
-    return out;
-  }
-  return j;
-}
-
 // summary.json without timings and without what says which part of the experiment it covers.
 json comparable(const fs::path& summary) {
   json s = without_times(json::parse(slurp(summary)));
