@@ -18,6 +18,22 @@ endif()
 option(FORESIGHT_TESTS "Build the tests" ${FORESIGHT_TOP_LEVEL})
 option(FORESIGHT_BENCHMARKS "Build the Google Benchmarks" ${FORESIGHT_TOP_LEVEL})
 option(FORESIGHT_WERROR "Treat warnings as errors (CI)" OFF)
+# docs/reliability.md: AddressSanitizer + UndefinedBehaviorSanitizer on every
+# target; FORESIGHT_FUZZ (clang) adds libFuzzer coverage to them and links the
+# targets of tests/fuzz with libFuzzer, so one tree serves both.
+option(FORESIGHT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(FORESIGHT_FUZZ "Build the libFuzzer targets (clang, implies FORESIGHT_SANITIZE)" OFF)
+if(FORESIGHT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FORESIGHT_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  set(FORESIGHT_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(FORESIGHT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
