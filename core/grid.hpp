@@ -33,6 +33,12 @@ enum class Connectivity : int { four = 4, eight = 8 };
 
 inline constexpr double kSqrt2 = 1.4142135623730951;
 
+/// The largest grid a world or map file may have: 2^24 cells (4096 x 4096).
+/// The planners keep tens of bytes per cell and the timed risk models a
+/// cell per obstacle and tick, so beyond this a run needs gigabytes
+/// (docs/reliability.md); readers and world checks refuse it with a message.
+inline constexpr long long kMaxCells = 1ll << 24;
+
 /// A W x H grid of static obstacles, row-major, 1 = blocked.
 class Grid {
  public:

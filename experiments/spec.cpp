@@ -288,6 +288,12 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     auto s = sweep_axes(doc["sweep"], root.child("sweep"));
     axes.insert(axes.end(), s.begin(), s.end());
   }
+  long long products = 1;
+  for (const auto& a : axes)
+    if ((products *= static_cast<long long>(a.assignments.size())) > kMaxConfigurations)
+      input_error(root.child(doc.contains("sweep") ? "sweep" : "zip"),
+                  "more than " + std::to_string(kMaxConfigurations) +
+                      " configurations (the product of the sweep's lists)");
   json base = doc;
   base.erase("zip");
   base.erase("sweep");
@@ -457,10 +463,13 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
   const Location root{spec.file, ""};
   for (const auto& cfg : spec.configs) {
     const std::string in_cfg = spec.configs.size() > 1 ? " (configuration '" + cfg.label + "')" : "";
+    long long cells = 0, obstacles = 0;
     try {
       auto gen = plugins.worlds.make(cfg.world);
       Rng rng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(cfg.index), 0, "world"));
-      (void)gen->generate(rng);
+      const auto world = gen->generate(rng);
+      cells = world.grid().size();
+      obstacles = static_cast<long long>(world.obstacles().size());
     } catch (const InputError& e) {
       input_error(root.child("world"), e.what() + in_cfg);
     }
@@ -468,6 +477,20 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
       const auto& ms = cfg.methods[m];
       const Location at = root.child("methods").child(m);
       auto risk = plugins.risks.make(ms.risk);
+      // What one planning call holds (docs/reliability.md): a forecast of
+      // obstacles x (H + 1) Gaussians (48 bytes each) and a risk map of
+      // cells x layers bytes (H + 2 layers for a timed model, else 1).
+      const long long h = risk->horizon(), layers = risk->timed() ? h + 2 : 1;
+      if (obstacles * (h + 1) > kMaxForecastEntries)
+        input_error(h > 0 ? at.child("risk").child("horizon") : root.child("world").child("dynamic_obstacles"),
+                    "a forecast of " + std::to_string(obstacles) + " obstacles x " + std::to_string(h + 1) +
+                        " ticks is too large: at most " + std::to_string(kMaxForecastEntries) +
+                        " obstacle-ticks (fewer obstacles or a shorter horizon)" + in_cfg);
+      if (cells * layers > kMaxRiskMapCells)
+        input_error(at.child("risk").child("horizon"),
+                    "a risk map of " + std::to_string(cells) + " cells x " + std::to_string(layers) +
+                        " layers is too large: at most " + std::to_string(kMaxRiskMapCells) +
+                        " (a smaller map or a shorter horizon)" + in_cfg);
       auto planner = plugins.planners.make(ms.planner);
       auto estimator = plugins.estimators.make(ms.estimator);
       if (!estimator->capabilities().position_measurements)

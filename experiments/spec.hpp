@@ -89,9 +89,18 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
 std::vector<std::string> find_problems(const std::string& file, const Overrides& overrides,
                                        const Plugins& plugins);
 
+/// Bounds on what one planning call may hold (docs/reliability.md): forecast
+/// obstacle-ticks, obstacles x (horizon + 1), 48 bytes each; and risk-map
+/// cells x layers, one byte each.
+inline constexpr long long kMaxForecastEntries = 1ll << 23;
+/// Configurations a sweep may expand to (each is resolved and checked).
+inline constexpr long long kMaxConfigurations = 10000;
+inline constexpr long long kMaxRiskMapCells = 1ll << 28;
+
 /// Builds every plugin of every configuration once, checks that each method's
-/// planner can use its risk model, and generates trial 0's world, so that an
-/// impossible world is reported before anything is written. Throws InputError.
+/// planner can use its risk model and fits the memory bounds above, and
+/// generates trial 0's world, so that an impossible world is reported before
+/// anything is written. Throws InputError.
 void check_runnable(const ExperimentSpec& spec, const Plugins& plugins);
 
 /// The declared top-level keys (for docs): name -> spec, in file order.

@@ -34,7 +34,9 @@ void AxisBounce::place(const Grid& grid, Cell start, Cell goal, Rng& rng,
   out.clear();
   out.reserve(static_cast<size_t>(count_));
   boost::random::uniform_int_distribution<size_t> pick(0, cells.empty() ? 0 : cells.size() - 1);
-  boost::random::uniform_real_distribution<double> speed(speed_min_, speed_max_);
+  // boost requires min < max (it asserts), so equal speeds build no distribution.
+  using Speed = boost::random::uniform_real_distribution<double>;
+  const Speed speed = speed_max_ > speed_min_ ? Speed(speed_min_, speed_max_) : Speed();
   boost::random::uniform_int_distribution<int> coin(0, 1);
   for (int k = 0; k < count_; ++k) {
     const Cell c = grid.cell(cells[pick(rng)]);

@@ -137,9 +137,16 @@ Grid parse_movingai_map(const std::string& text, const std::string& file, Connec
     throw InputError(at_line(file, map_line), "missing header line 'height H' before 'map'");
   if (width < 0)
     throw InputError(at_line(file, map_line), "missing header line 'width W' before 'map'");
-  if (static_cast<long long>(width) * height > (1ll << 31) - 1)
+  if (static_cast<long long>(width) * height > kMaxCells)
     throw InputError(at_line(file, map_line), "map of " + std::to_string(width) + "x" +
-                                                  std::to_string(height) + " cells is too large");
+                                                  std::to_string(height) + " cells is too large: at most " +
+                                                  std::to_string(kMaxCells) + " (4096x4096)");
+  // Rows of W characters and a line end each: a file too short for them is
+  // truncated, found before the grid is allocated.
+  if (static_cast<long long>(text.size()) < static_cast<long long>(width) * height)
+    throw InputError(at_line(file, map_line), "truncated: the header says " + std::to_string(width) + "x" +
+                                                  std::to_string(height) + ", the file has " +
+                                                  std::to_string(text.size()) + " bytes");
 
   static const auto table = movingai_table();
   Grid grid(width, height, conn);
@@ -312,7 +319,16 @@ GrayImage read_pgm(const std::string& data, const std::string& file) {
   img.height = static_cast<int>(r.number("the image height", 1, kMaxSide));
   const long long maxval = r.number("maxval", 1, 65535);
   const size_t n = static_cast<size_t>(img.width) * static_cast<size_t>(img.height);
-  img.value.resize(n);
+  if (static_cast<long long>(n) > kMaxCells)
+    throw InputError(at_line(file, r.line), "image of " + std::to_string(img.width) + "x" +
+                                                std::to_string(img.height) + " pixels is too large: at most " +
+                                                std::to_string(kMaxCells) + " (4096x4096)");
+  // Every ASCII pixel takes a digit and a separator: a shorter file is
+  // truncated, found before the pixels are allocated.
+  if (!binary && data.size() - std::min(r.pos, data.size()) < 2 * n - 1)
+    throw InputError(at_line(file, r.line), "truncated: " + std::to_string(img.width) + "x" +
+                                                std::to_string(img.height) + " pixels need at least " +
+                                                std::to_string(2 * n - 1) + " bytes of pixel text");
   auto scale = [&](long long v) {
     return static_cast<float>(255.0 * static_cast<double>(v) / maxval);
   };
@@ -327,6 +343,7 @@ GrayImage read_pgm(const std::string& data, const std::string& file) {
                        "truncated: the pixel data has " + std::to_string(have) + " bytes, " +
                            std::to_string(img.width) + "x" + std::to_string(img.height) +
                            " pixels need " + std::to_string(n * bytes));
+    img.value.resize(n);
     const auto* p = reinterpret_cast<const unsigned char*>(data.data() + r.pos);
     for (size_t i = 0; i < n; ++i) {
       const long long v = bytes == 1 ? p[i] : (p[2 * i] << 8 | p[2 * i + 1]);
@@ -336,6 +353,7 @@ GrayImage read_pgm(const std::string& data, const std::string& file) {
       img.value[i] = scale(v);
     }
   } else {
+    img.value.resize(n);
     for (size_t i = 0; i < n; ++i) img.value[i] = scale(r.number("a pixel value", 0, maxval));
   }
   return img;
@@ -348,9 +366,12 @@ GrayImage read_png(const std::string& data, const std::string& file) {
   if (!png_image_begin_read_from_memory(&png, data.data(), data.size()))
     throw InputError(file, std::string("not a readable PNG: ") + png.message);
   png.format = PNG_FORMAT_RGBA;
-  if (png.width < 1 || png.height < 1 || png.width > kMaxSide || png.height > kMaxSide) {
+  if (png.width < 1 || png.height < 1 ||
+      static_cast<long long>(png.width) * png.height > kMaxCells) {
+    const std::string size = std::to_string(png.width) + "x" + std::to_string(png.height);
     png_image_free(&png);
-    throw InputError(file, "image size out of range");
+    throw InputError(file, "image of " + size + " pixels is out of range: at most " +
+                               std::to_string(kMaxCells) + " (4096x4096)");
   }
   std::vector<unsigned char> rgba(PNG_IMAGE_SIZE(png));
   if (!png_image_finish_read(&png, nullptr, rgba.data(), 0, nullptr))

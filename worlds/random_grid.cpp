@@ -35,7 +35,9 @@ void RandomGrid::check(const json& r, const Location& at) {
   const long long w = r.at("width"), h = r.at("height");
   const long long conn = r.at("connectivity");
   if (conn != 4 && conn != 8) input_error(at.child("connectivity"), "connectivity must be 4 or 8");
-  if (w * h > (1ll << 31) - 1) input_error(at, "grid of " + std::to_string(w * h) + " cells is too large");
+  if (w * h > kMaxCells)
+    input_error(at, "grid of " + std::to_string(w) + "x" + std::to_string(h) + " = " + std::to_string(w * h) +
+                        " cells is too large: at most " + std::to_string(kMaxCells) + " (4096x4096)");
   const Cell s = cell_or(r.at("start"), {1, 1});
   const Cell g = cell_or(r.at("goal"), default_goal(int(w), int(h)));
   auto inside = [&](Cell c) { return c.x >= 0 && c.y >= 0 && c.x < w && c.y < h; };
