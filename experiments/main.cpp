@@ -40,6 +40,26 @@ const char* kUsage =
     "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
+/// A message as one line: control characters from the input (a JSON key
+/// with "\n", a CR in a CSV cell) are escaped, so stderr keeps one line per error.
+std::string one_line(const std::string& m) {
+  std::string out;
+  for (const char c : m) {
+    if (static_cast<unsigned char>(c) >= 0x20 && c != 0x7f) {
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf;
+    }
+  }
+  return out;
+}
+
 struct Usage : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -161,7 +181,7 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
   }
   const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);
   if (!problems.empty()) {
-    for (const auto& p : problems) std::cerr << "foresight: " << p << "\n";
+    for (const auto& p : problems) std::cerr << "foresight: " << one_line(p) << "\n";
     return 2;
   }
   const ExperimentSpec spec = load(vm, plugins);
@@ -297,16 +317,16 @@ int main(int argc, char** argv) {
     }
     throw Usage("unknown command '" + cmd + "'");
   } catch (const Usage& e) {
-    std::cerr << "foresight: " << e.what() << "\n" << kUsage;
+    std::cerr << "foresight: " << one_line(e.what()) << " (foresight --help lists the commands)\n";
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "foresight: " << e.what() << "\n";
+    std::cerr << "foresight: " << one_line(e.what()) << "\n";
     return 2;
   } catch (const po::error& e) {
-    std::cerr << "foresight: " << e.what() << "\n";
+    std::cerr << "foresight: " << one_line(e.what()) << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "foresight: internal error: " << e.what() << "\n";
+    std::cerr << "foresight: internal error: " << one_line(e.what()) << "\n";
     return 1;
   }
 }

@@ -46,6 +46,8 @@ double number(const std::string& file, int line, const std::string& column, cons
   return v;
 }
 
+constexpr double kMaxMagnitude = 1e9;  // of a time or a measurement
+
 std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", v);
@@ -62,6 +64,7 @@ MeasurementFile read_measurements(const std::string& file) {
   int n = 0;
   int ct = -1, cid = -1, ca = -1, cb = -1;
   size_t columns = 0;
+  std::map<std::string, std::pair<double, int>> last_of;  // id -> time and line of its last row
   while (std::getline(in, line)) {
     ++n;
     const std::string t = trim(line);
@@ -90,6 +93,7 @@ MeasurementFile read_measurements(const std::string& file) {
                                                              need + "; missing: " + missing);
       }
       columns = cells.size();
+      mf.header_line = n;
       continue;
     }
     const std::string where = file + ":" + std::to_string(n);
@@ -100,13 +104,26 @@ MeasurementFile read_measurements(const std::string& file) {
     r.line = n;
     r.t = number(file, n, "t", cells[size_t(ct)]);
     if (!std::isfinite(r.t)) throw InputError(where, "column 't': the time must be finite");
+    // Beyond 1e9 (as the sensor position's range) the filters' squares overflow.
+    if (std::abs(r.t) > kMaxMagnitude)
+      throw InputError(where, "column 't': " + fmt(r.t) + " is out of range [-1e9, 1e9]");
     r.id = cells[size_t(cid)];
     if (r.id.empty()) throw InputError(where, "column 'id' is empty");
     r.z = Vec2(number(file, n, mf.range_bearing ? "range" : "x", cells[size_t(ca)]),
                number(file, n, mf.range_bearing ? "bearing" : "y", cells[size_t(cb)]));
+    for (int k = 0; k < 2; ++k)  // nan and inf are dropouts, rejected by the filter
+      if (std::isfinite(r.z(k)) && std::abs(r.z(k)) > kMaxMagnitude)
+        throw InputError(where, "column '" + std::string(mf.range_bearing ? (k ? "bearing" : "range") : (k ? "y" : "x")) +
+                                    "': " + fmt(r.z(k)) + " is out of range [-1e9, 1e9]");
     if (!mf.rows.empty() && r.t < mf.rows.back().t)
       throw InputError(where, "time " + fmt(r.t) + " is before the previous row's " +
                                   fmt(mf.rows.back().t) + " (rows must be sorted by t)");
+    // Sorted rows: a repeated (t, id) is the id's previous row.
+    auto [prev, first] = last_of.try_emplace(r.id, r.t, r.line);
+    if (!first && prev->second.first == r.t)
+      throw InputError(where, "id '" + r.id + "' has a second row at t = " + fmt(r.t) + " (line " +
+                                  std::to_string(prev->second.second) + ")");
+    prev->second = {r.t, r.line};
     mf.rows.push_back(std::move(r));
   }
   if (ct < 0) throw InputError(file + ":" + std::to_string(std::max(n, 1)), "no header line");
@@ -118,7 +135,8 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
   if (o.dt < 0.0 || !std::isfinite(o.dt)) throw InputError("--dt", "expected a positive time step");
   const MeasurementFile mf = read_measurements(o.measurements);
   if (mf.range_bearing && !o.has_sensor)
-    throw InputError(o.measurements, "range and bearing measurements need --sensor X,Y");
+    throw InputError(o.measurements + ":" + std::to_string(mf.header_line),
+                     "range and bearing measurements need --sensor X,Y");
 
   const auto& names = estimators::filter_names();
   if (std::find(names.begin(), names.end(), o.estimator) == names.end()) {

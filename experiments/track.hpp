@@ -39,6 +39,7 @@ struct MeasurementRow {
 };
 
 struct MeasurementFile {
+  int header_line = 0;
   bool range_bearing = false;
   std::vector<MeasurementRow> rows;
 };

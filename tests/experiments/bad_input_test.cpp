@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "cli.hpp"
 
 using namespace foresight::testing;
@@ -12,102 +14,80 @@ namespace {
 
 struct BadCase {
   std::string name;
-  std::string args;      // after "run"; FILE stands for tests/bad_inputs/<name>.json
-  std::string expected;  // a part of the one-line message
+  // The command line. BAD/ stands for tests/bad_inputs/, DATA/ for
+  // tests/data/maps/, TINY for a small valid experiment, DIR for a fresh
+  // scratch directory; `run` gets `--out DIR/out`, which must not appear.
+  std::string args;
+  std::string expected;  // a part of the one-line message: the file and where
 };
 
 std::ostream& operator<<(std::ostream& o, const BadCase& c) { return o << c.name; }
 
 const std::vector<BadCase> kCases = {
-    {"malformed", "FILE", "malformed.json:4:25: malformed JSON: syntax error"},
-    {"empty", "FILE", "empty.json:1:1: malformed JSON"},
-    {"nan", "FILE", "nan.json:1:10: malformed JSON"},
-    {"binary_junk", "FILE", "binary_junk.json:1:1: malformed JSON"},
-    {"huge_number", "FILE", "huge_number.json:1:34: malformed JSON: number overflow"},
-    {"not_an_object", "FILE", "not_an_object.json: /: an experiment file is a JSON object"},
-    {"unknown_plugin", "FILE",
+    // Experiment JSON: syntax.
+    {"malformed", "run BAD/malformed.json", "malformed.json:4:25: malformed JSON: syntax error"},
+    {"truncated", "run BAD/truncated.json", "truncated.json:1:122: malformed JSON"},
+    {"empty", "run BAD/empty.json", "empty.json:1:1: malformed JSON"},
+    {"nan", "run BAD/nan.json", "nan.json:1:10: malformed JSON"},
+    {"infinity", "run BAD/infinity.json", "infinity.json:1:72: malformed JSON"},
+    {"binary_junk", "run BAD/binary_junk.json", "binary_junk.json:1:1: malformed JSON"},
+    {"huge_number", "run BAD/huge_number.json", "huge_number.json:1:34: malformed JSON: number overflow"},
+    {"not_an_object", "validate BAD/not_an_object.json", "not_an_object.json: /: an experiment file is a JSON object"},
+    // Experiment JSON: keys, types, ranges, plugins.
+    {"unknown_plugin", "run BAD/unknown_plugin.json",
      "unknown_plugin.json: /methods/0/estimator: unknown estimator 'ukff' (did you mean 'ukf'?); registered: "},
-    {"wrong_type", "FILE", "wrong_type.json: /world/width: expected an integer in [3, 65536] for 'width', got \"ten\""},
-    {"too_many_static", "FILE",
-     "too_many_static.json: /world/static_obstacles: 200 static obstacles do not fit: only 98 cells"},
-    {"start_outside", "FILE", "start_outside.json: /world/start: start [10, 3] is outside the 10x10 grid"},
-    {"no_path_map", "FILE", "no_path_map.json: /world: no map with a path from start to goal"},
-    {"unknown_top_key", "FILE", "unknown_top_key.json: /trails: unknown key 'trails' (did you mean 'trials'?)"},
-    {"unknown_nested_key", "FILE",
+    {"wrong_type", "run BAD/wrong_type.json",
+     "wrong_type.json: /world/width: expected an integer in [3, 65536] for 'width', got \"ten\""},
+    {"unknown_top_key", "run BAD/unknown_top_key.json", "unknown_top_key.json: /trails: unknown key 'trails' (did you mean 'trials'?)"},
+    {"unknown_nested_key", "run BAD/unknown_nested_key.json",
      "unknown_nested_key.json: /world/dynamic_obstacles/cuont: unknown key 'cuont' (did you mean 'count'?)"},
-    {"speed_order", "FILE", "speed_order.json: /world/dynamic_obstacles/speed_min: speed_min is larger than speed_max"},
-    {"no_methods", "FILE", "no_methods.json: /: missing \"methods\""},
-    {"duplicate_label", "FILE", "duplicate_label.json: /methods/1/label: label \"A\" is used twice"},
-    {"zero_trials", "FILE", "zero_trials.json: /trials: 'trials' = 0 is out of range [1, 1e+07]"},
-    {"empty_sweep", "FILE", "empty_sweep.json: /sweep/~1world~1width: expected a non-empty list"},
-    {"sweep_out_of_range", "FILE", "sweep_out_of_range.json: /world/width: 'width' = 2 is out of range"},
-    {"unknown_metric", "FILE", "unknown_metric.json: /tables/0/metric: unknown metric 'speed'"},
-    {"bad_connectivity", "FILE", "bad_connectivity.json: /world/connectivity: connectivity must be 4 or 8"},
-    {"gate_out_of_range", "FILE", "gate_out_of_range.json: /methods/0/risk/gate_probability: 'gate_probability' = 1.5 is out of range"},
-    {"kf_nonlinear", "FILE",
+    {"newline_key", "run BAD/newline_key.json", "newline_key.json: /bad\\nkey: unknown key 'bad\\nkey'"},
+    {"negative_count", "run BAD/negative_count.json", "negative_count.json: /world/dynamic_obstacles/count: 'count' = -5 is out of range"},
+    {"no_methods", "run BAD/no_methods.json", "no_methods.json: /: missing \"methods\""},
+    {"duplicate_label", "run BAD/duplicate_label.json", "duplicate_label.json: /methods/1/label: label \"A\" is used twice"},
+    {"zero_trials", "run BAD/zero_trials.json", "zero_trials.json: /trials: 'trials' = 0 is out of range [1, 1e+07]"},
+    {"empty_sweep", "run BAD/empty_sweep.json", "empty_sweep.json: /sweep/~1world~1width: expected a non-empty list"},
+    {"sweep_out_of_range", "run BAD/sweep_out_of_range.json", "sweep_out_of_range.json: /world/width: 'width' = 2 is out of range"},
+    {"unknown_metric", "run BAD/unknown_metric.json", "unknown_metric.json: /tables/0/metric: unknown metric 'speed'"},
+    {"bad_connectivity", "run BAD/bad_connectivity.json", "bad_connectivity.json: /world/connectivity: connectivity must be 4 or 8"},
+    {"gate_out_of_range", "run BAD/gate_out_of_range.json",
+     "gate_out_of_range.json: /methods/0/risk/gate_probability: 'gate_probability' = 1.5 is out of range"},
+    {"kf_nonlinear", "run BAD/kf_nonlinear.json",
      "kf_nonlinear.json: /methods/0/estimator/motion: the kf needs a linear motion model (cv or rw), not cv_bounce"},
-    {"range_bearing_in_trial", "FILE",
+    {"range_bearing_in_trial", "run BAD/range_bearing_in_trial.json",
      "range_bearing_in_trial.json: /methods/0/estimator/measurement: trial sensors measure positions"},
-    {"dstar_lite_timed", "FILE",
+    {"dstar_lite_timed", "run BAD/dstar_lite_timed.json",
      "dstar_lite_timed.json: /methods/0/planner: planner 'dstar_lite' cannot use the timed risk model 'timed'"},
-    {"sipp_untimed", "FILE",
+    {"sipp_untimed", "run BAD/sipp_untimed.json",
      "sipp_untimed.json: /methods/1/planner: planner 'sipp' needs a timed risk model, 'swept' is not"},
-    {"ompl_unknown_algorithm", "FILE",
+    {"ompl_unknown_algorithm", "run BAD/ompl_unknown_algorithm.json",
      "ompl_unknown_algorithm.json: /methods/0/planner/algorithm: 'algorithm' = \"RRTStar\" is not one of RRT, RRTstar, RRTConnect, PRM (did you mean 'RRTstar'?)"},
-    {"ompl_unknown_param", "FILE",
+    {"ompl_unknown_param", "run BAD/ompl_unknown_param.json",
      "ompl_unknown_param.json: /methods/0/planner/params: unknown OMPL parameter 'rnage' of RRT (did you mean 'range'?)"},
-    {"ompl_bad_param_value", "FILE",
+    {"ompl_bad_param_value", "run BAD/ompl_bad_param_value.json",
      "ompl_bad_param_value.json: /methods/0/planner/params: OMPL refuses range = \"far\" for RRTConnect"},
-    {"missing_file", "DIR/none.json", "none.json: cannot read: No such file or directory"},
-    {"bad_set", "TINY --set world=3", "--set world=3: expected /json/pointer=value"},
-    {"bad_trials", "TINY --trials 0", "--trials: expected a positive number of trials"},
-    {"bad_jobs", "TINY --jobs 0", "--jobs: expected at least 1 job"},
-    {"set_wrong_type", "TINY --set /world/width=true", "tiny.json: /world/width: expected an integer"},
-    {"unknown_option", "TINY --frobnicate", "unrecognised option '--frobnicate'"},
-    {"bad_map_world", "FILE", "bad_map_world.json: /world: "},
-    {"missing_map_world", "FILE", "no_such_map.yaml: cannot read: No such file or directory"},
-    {"map_start_blocked", "FILE", "map_start_blocked.json: /world: "},
-};
-
-class BadInput : public ::testing::TestWithParam<BadCase> {};
-
-TEST_P(BadInput, ExitsWithOneLineAndWritesNothing) {
-  const BadCase& c = GetParam();
-  const auto dir = fresh_dir("bad-" + c.name);
-  std::string args = c.args;
-  auto replace = [&](const std::string& from, const std::string& to) {
-    if (auto p = args.find(from); p != std::string::npos) args.replace(p, from.size(), to);
-  };
-  replace("FILE", "'" + source("tests/bad_inputs/" + c.name + ".json") + "'");
-  replace("DIR", dir.string());
-  replace("TINY", "'" + source("tests/experiments/data/tiny.json") + "'");
-  const auto out = dir / "out";
-  const auto r = run_cli("run " + args + " --out '" + out.string() + "'", dir);
-  EXPECT_EQ(r.status, 2) << r.err;
-  ASSERT_FALSE(r.err.empty());
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_EQ(r.err.rfind("foresight: ", 0), 0u) << r.err;
-  EXPECT_THAT(r.err, ::testing::HasSubstr(c.expected));
-  EXPECT_FALSE(fs::exists(out)) << "the output directory was created";
-  EXPECT_TRUE(r.out.empty());
-}
-
-INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(kCases),
-                         [](const auto& info) { return info.param.name; });
-
-TEST(BadInput, MapWorldErrorsNameTheMapFileAndLine) {
-  const auto dir = fresh_dir("bad-map-world");
-  auto r = run_cli("validate '" + source("tests/bad_inputs/bad_map_world.json") + "'", dir);
-  EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.err, ::testing::HasSubstr("tests/bad_inputs/unknown_char.map:6:2: unknown map character 'x'"));
-  r = run_cli("validate '" + source("tests/bad_inputs/map_start_blocked.json") + "'", dir);
-  EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.err, ::testing::HasSubstr("tests/data/maps/tiny.map: start [2, 0] is a blocked cell"));
-}
-
-// Map, image and scenario files through `foresight plan` and `foresight scen`.
-// ARGS: BAD stands for tests/bad_inputs/, DATA for tests/data/maps/.
-const std::vector<BadCase> kMapCases = {
+    // Experiment JSON: impossible or too large worlds.
+    {"too_many_static", "run BAD/too_many_static.json",
+     "too_many_static.json: /world/static_obstacles: 200 static obstacles do not fit: only 98 cells"},
+    {"start_outside", "run BAD/start_outside.json", "start_outside.json: /world/start: start [10, 3] is outside the 10x10 grid"},
+    {"no_path_map", "run BAD/no_path_map.json", "no_path_map.json: /world: no map with a path from start to goal"},
+    {"speed_order", "run BAD/speed_order.json", "speed_order.json: /world/dynamic_obstacles/speed_min: speed_min is larger than speed_max"},
+    {"too_many_configurations", "run BAD/too_many_configurations.json",
+     "too_many_configurations.json: /sweep: more than 10000 configurations"},
+    {"huge_world", "run BAD/huge_world.json", "huge_world.json: /world: grid of 65536x65536 = 4294967296 cells is too large"},
+    {"bad_map_world", "run BAD/bad_map_world.json", "unknown_char.map:6:2: unknown map character 'x'"},
+    {"missing_map_world", "run BAD/missing_map_world.json", "no_such_map.yaml: cannot read: No such file or directory"},
+    {"map_start_blocked", "run BAD/map_start_blocked.json", "tiny.map: start [2, 0] is a blocked cell"},
+    // Experiment command lines.
+    {"missing_file", "run DIR/none.json", "none.json: cannot read: No such file or directory"},
+    {"bad_set", "run TINY --set world=3", "--set world=3: expected /json/pointer=value"},
+    {"set_wrong_type", "run TINY --set /world/width=true", "tiny.json: /world/width: expected an integer"},
+    {"set_unknown_pointer", "validate TINY --set /world/widht=3", "tiny.json: /world/widht: unknown key 'widht'"},
+    {"bad_trials", "run TINY --trials 0", "--trials: expected a positive number of trials"},
+    {"bad_jobs", "run TINY --jobs 0", "--jobs: expected at least 1 job"},
+    {"unknown_option", "run TINY --frobnicate", "unrecognised option '--frobnicate'"},
+    {"unknown_command", "frobnicate TINY", "unknown command 'frobnicate'"},
+    // MovingAI maps (foresight plan).
     {"map_wrong_height", "plan --map BAD/wrong_height.map --start 0,0 --goal 1,1",
      "wrong_height.map:9: more rows than the header's height 4"},
     {"map_short_row", "plan --map BAD/short_row.map --start 0,0 --goal 1,1",
@@ -116,52 +96,110 @@ const std::vector<BadCase> kMapCases = {
      "unknown_char.map:6:2: unknown map character 'x'"},
     {"map_truncated", "plan --map BAD/truncated.map --start 0,0 --goal 1,1",
      "truncated.map:7: truncated: the header says height 4, found 2 rows"},
+    {"map_truncated_big", "plan --map BAD/truncated_big.map --start 0,0 --goal 1,1",
+     "truncated_big.map:4: truncated: the header says 4096x4096, the file has"},
+    {"map_huge_header", "plan --map BAD/huge_header.map --start 0,0 --goal 1,1",
+     "huge_header.map:4: map of 65536x65536 cells is too large"},
     {"map_missing_header", "plan --map BAD/missing_header.map --start 0,0 --goal 1,1",
      "missing_header.map:3: missing header line 'height H' before 'map'"},
+    // ROS map_server YAML and images.
     {"yaml_bad_key", "plan --map BAD/bad_key.yaml --start 0,0 --goal 1,1",
      "bad_key.yaml:4:1: unknown key 'negte' (did you mean 'negate'?)"},
-    {"yaml_malformed", "plan --map BAD/malformed.yaml --start 0,0 --goal 1,1",
-     "malformed.yaml:3:7: malformed YAML"},
-    {"yaml_missing_image", "plan --map BAD/missing_image.yaml --start 0,0 --goal 1,1",
-     "missing_image.yaml:1:8: image '"},
+    {"yaml_malformed", "plan --map BAD/malformed.yaml --start 0,0 --goal 1,1", "malformed.yaml:3:7: malformed YAML"},
+    {"yaml_missing_image", "plan --map BAD/missing_image.yaml --start 0,0 --goal 1,1", "missing_image.yaml:1:8: image '"},
+    {"yaml_negative_resolution", "plan --map BAD/negative_resolution.yaml --start 0,0 --goal 1,1",
+     "negative_resolution.yaml:2:13: 'resolution' must be positive"},
     {"pgm_truncated", "plan --map BAD/truncated_image.yaml --start 0,0 --goal 1,1",
      "truncated.pgm:4: truncated: the pixel data has 7 bytes, 4x3 pixels need 12"},
-    {"plan_start_outside", "plan --map DATA/tiny.map --start 5,0 --goal 1,1",
-     "--start: (5,0) is outside the 5x4 map"},
+    {"pgm_huge", "plan --map BAD/huge_image.yaml --start 0,0 --goal 1,1",
+     "huge.pgm:3: image of 65536x65536 pixels is too large"},
+    // Single queries (foresight plan).
+    {"plan_start_outside", "plan --map DATA/tiny.map --start 5,0 --goal 1,1", "--start: (5,0) is outside the 5x4 map"},
     {"plan_bad_cell", "plan --map DATA/tiny.map --start 5 --goal 1,1", "--start: expected X,Y"},
+    {"plan_bad_cell_text", "plan --map DATA/tiny.map --start 0,0 --goal 1,y", "--goal: expected X,Y"},
     {"plan_missing_goal", "plan --map DATA/tiny.map --start 0,0", "missing --goal"},
+    {"plan_missing_map", "plan --map DIR/none.map --start 0,0 --goal 1,1", "none.map: cannot read"},
     {"plan_unknown_planner", "plan --map DATA/tiny.map --start 0,0 --goal 1,1 --planner astr",
      "unknown planner 'astr' (did you mean 'astar'?)"},
+    // MovingAI scenarios (foresight scen).
     {"scen_bad_field", "scen BAD/bad_field.scen", "bad_field.scen:3: expected a non-negative integer start_y"},
+    {"scen_outside", "scen BAD/outside.scen --map DATA/tiny.map", "outside.scen:2: start or goal outside the 5x4 map"},
     {"scen_no_map", "scen DATA/tiny.map.scen --map BAD/none.map", "none.map: cannot read"},
-    {"scen_map_not_movingai", "scen DATA/tiny.map.scen --map DATA/tiny.pgm",
-     "tiny.pgm:1: expected a header line"},
+    {"scen_map_not_movingai", "scen DATA/tiny.map.scen --map DATA/tiny.pgm", "tiny.pgm:1: expected a header line"},
     {"scen_mixed_maps", "scen BAD/mixed_maps.scen --map DATA/tiny.map",
      "mixed_maps.scen:3: the query names the map 'other.map', the first query 'tiny.map'"},
     {"scen_map_size", "scen DATA/tiny.map.scen --map DATA/../../../data/movingai/arena.map",
      "tiny.map.scen:2: the query's map is 5x4"},
+    // Measurement CSVs (foresight track).
+    {"csv_text_in_number", "track --estimator ukf --measurements BAD/text_in_number.csv",
+     "text_in_number.csv:3: column 'y': 'two' is not a number"},
+    {"csv_unsorted_time", "track --estimator ukf --measurements BAD/unsorted_time.csv",
+     "unsorted_time.csv:4: time 1 is before the previous row's 2"},
+    {"csv_duplicate_time", "track --estimator ukf --measurements BAD/duplicate_time.csv",
+     "duplicate_time.csv:5: id 'a' has a second row at t = 1 (line 3)"},
+    {"csv_empty", "track --estimator kf --measurements BAD/empty.csv", "empty.csv:1: no header line"},
+    {"csv_nan_time", "track --estimator ekf --measurements BAD/nan_time.csv", "nan_time.csv:3: column 't': the time must be finite"},
+    {"csv_inf_time", "track --estimator pf --measurements BAD/inf_time.csv", "inf_time.csv:3: column 't': the time must be finite"},
+    {"csv_huge_measurement", "track --estimator ukf --measurements BAD/huge_measurement.csv",
+     "huge_measurement.csv:3: column 'x': 1e+300 is out of range [-1e9, 1e9]"},
+    {"csv_missing_column", "track --estimator aukf --measurements BAD/missing_column.csv",
+     "missing_column.csv:1: the header needs the columns t,id,x,y; missing: y"},
+    {"csv_short_row", "track --estimator ukf --measurements BAD/short_row.csv", "short_row.csv:3: expected 4 columns, found 3"},
+    {"csv_range_bearing_no_sensor", "track --estimator ekf --measurements BAD/range_bearing_no_sensor.csv",
+     "range_bearing_no_sensor.csv:1: range and bearing measurements need --sensor X,Y"},
+    {"csv_missing_file", "track --estimator ukf --measurements DIR/none.csv", "none.csv: cannot read the measurement file"},
+    {"track_bad_predict", "track --estimator ukf --measurements BAD/empty.csv --predict -1",
+     "--predict: expected K >= 0"},
+    {"track_bad_set", "track --estimator ukf --measurements BAD/../fuzz/corpus/measurements/two_ids.csv --set q", "--set q: expected key=value"},
 };
 
-class BadMapInput : public ::testing::TestWithParam<BadCase> {};
+class BadInput : public ::testing::TestWithParam<BadCase> {};
 
-TEST_P(BadMapInput, ExitsWithOneLineNamingTheFile) {
+TEST_P(BadInput, ExitsTwoWithOneLineNamingTheFileAndWritesNothing) {
   const BadCase& c = GetParam();
   const auto dir = fresh_dir("bad-" + c.name);
+  const auto out = dir / "out";
   std::string args = c.args;
-  for (const auto& [from, to] : {std::pair<std::string, std::string>{"BAD", source("tests/bad_inputs")},
-                                 {"DATA", source("tests/data/maps")}})
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"BAD/", source("tests/bad_inputs/")},
+        {"DATA/", source("tests/data/maps/")},
+        {"TINY", source("tests/experiments/data/tiny.json")},
+        {"DIR/", dir.string() + "/"}})
     for (auto p = args.find(from); p != std::string::npos; p = args.find(from, p + to.size()))
       args.replace(p, from.size(), to);
+  if (args.rfind("run ", 0) == 0) args += " --out '" + out.string() + "'";
   const auto r = run_cli(args, dir);
-  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.status, 2) << args << "\n" << r.err;  // -1 for a signal
+  ASSERT_FALSE(r.err.empty());
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.back(), '\n');
   EXPECT_EQ(r.err.rfind("foresight: ", 0), 0u) << r.err;
   EXPECT_THAT(r.err, ::testing::HasSubstr(c.expected));
+  EXPECT_FALSE(fs::exists(out)) << "the output directory was created";
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
-INSTANTIATE_TEST_SUITE_P(Maps, BadMapInput, ::testing::ValuesIn(kMapCases),
+INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(kCases),
                          [](const auto& info) { return info.param.name; });
+
+TEST(BadInput, CatalogueCoversEveryInputKind) {
+  std::set<std::string> names, commands;
+  for (const auto& c : kCases) {
+    names.insert(c.name);
+    commands.insert(c.args.substr(0, c.args.find(' ')));
+  }
+  EXPECT_EQ(names.size(), kCases.size()) << "case names must be distinct";
+  EXPECT_GE(kCases.size(), 40u);
+  for (const char* cmd : {"run", "validate", "plan", "scen", "track"}) EXPECT_TRUE(commands.count(cmd)) << cmd;
+}
+
+TEST(BadInput, ValidateListsEveryProblemOnePerLine) {
+  const auto dir = fresh_dir("bad-validate");
+  const auto r = run_cli("validate '" + source("tests/bad_inputs/newline_key.json") + "'", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("/bad\\nkey"));
+}
 
 TEST(BadOutput, OutIsAFile) {
   const auto dir = fresh_dir("bad-out-file");

@@ -1,0 +1,3 @@
+image: ../data/maps/tiny.pgm
+resolution: -0.5
+origin: [0, 0, 0]
