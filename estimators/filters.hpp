@@ -35,7 +35,12 @@
 //         R <- a R + (1 - a) (e e^T + S^+),  S^+ = covariance of h over the
 //       posterior sigma points (H P^+ H^T for a linear h); a = `forgetting`
 //       (0.3 in the reference). Q and R start from the models. The adapted Q
-//       is a per-step matrix: it assumes steps of equal length.
+//       is a per-step matrix for the length of the first step; a step of
+//       another length (beyond 0.1 %: a gap in the data) is predicted with
+//       the model's Q(dt) and does not adapt Q. An update
+//       whose normalised innovation is beyond the 1 - 1e-6 chi-square gate
+//       is applied but does not adapt Q and R (a fault: an outlier must not
+//       blow the noise estimates up).
 // pf    bootstrap particle filter (N. J. Gordon, D. J. Salmond & A. F. M.
 //       Smith, IEE Proc. F 140(2), 1993): particles through f plus noise
 //       drawn from Q (its symmetric square root, so a singular Q works),
@@ -235,6 +240,7 @@ template <int N>
 struct UpdateInfo {
   Vec2d innovation = Vec2d::Zero();
   MatN<N, 2> gain = MatN<N, 2>::Zero();
+  double nis = 0.0;  // normalised innovation squared d^T S^-1 d
 };
 
 template <class M, class Z>
@@ -329,6 +335,7 @@ class Ukf {
     if (info) {
       info->innovation = d;
       info->gain = K;
+      info->nis = d.dot(Si * d);
     }
     return settle<N>(b.P, o);
   }
@@ -362,6 +369,9 @@ struct AdaptiveBelief {
   MatN<N> Q = MatN<N>::Zero();
   Mat2d R = Mat2d::Zero();
   bool q_set = false;
+  double step = 0.0;         // the step length Q was adapted for (the first prediction's)
+  bool step_matches = true;  // the last prediction had that length
+
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 };
 
@@ -380,16 +390,28 @@ class Aukf {
   Outcome predict(Belief& b, double dt) const {
     if (!b.q_set) {
       b.Q = m_.Q(dt);
+      b.step = dt;
       b.q_set = true;
     }
-    return ukf_.predict_with(b.g, dt, b.Q);
+    // The adapted Q belongs to one step length: a gap or a short step takes
+    // the model's Q(dt), and its correction does not teach Q.
+    b.step_matches = std::abs(dt - b.step) <= 1e-3 * b.step;
+    return ukf_.predict_with(b.g, dt, b.step_matches ? b.Q : m_.Q(dt));
   }
+  /// Chi-square gate, 2 dof, 1 - 1e-6: an innovation beyond it is an
+  /// outlier (or a lost track) and must not teach Q and R.
+  static constexpr double kAdaptGate = 27.631021115928547;
+
   Outcome update(Belief& b, const Vec2d& z) const {
     UpdateInfo<N> info;
     Outcome o = ukf_.update_with(b.g, z, b.R, &info);
     if (o == Outcome::rejected) return o;
+    // Without the gate one 1000-sigma outlier inflates R and Q by ~1e5; the
+    // gain then vanishes, the residuals stay large and keep R large: the
+    // filter coasts away for good (tests/estimators/stress_test.cpp).
+    if (!(info.nis <= kAdaptGate)) return Outcome::repaired;
     const double a = s_.forgetting;
-    if (s_.adapt_q) {
+    if (s_.adapt_q && b.step_matches) {
       const VecN<N> kd = info.gain * info.innovation;
       b.Q = a * b.Q + (1.0 - a) * kd * kd.transpose();
       symmetrise<N>(b.Q);
