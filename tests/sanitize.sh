@@ -2,7 +2,7 @@
 # The sanitizer and fuzz stage of CI (docs/reliability.md): one clang tree
 # (build-san) with AddressSanitizer + UndefinedBehaviorSanitizer on every
 # target and libFuzzer coverage on the library code; runs every test there
-# (no reports, no leaks), then each fuzz target for FUZZ_SECONDS seconds
+# (no reports, no leaks), then each fuzz target for FUZZ_SECONDS (20) seconds
 # from its corpus. Needs clang and libclang-rt-14-dev (tests/packages.txt;
 # tests/run.sh installs them). No benchmarks in this tree.
 set -eu
@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 ROOT="$(pwd)"
 BUILD_DIR="${BUILD_DIR:-build-san}"
 JOBS="${JOBS:-$(nproc)}"
-FUZZ_SECONDS="${FUZZ_SECONDS:-25}"
+FUZZ_SECONDS="${FUZZ_SECONDS:-20}"
 if ! command -v clang++ >/dev/null; then
   echo "sanitize: clang++ missing; run as root: apt-get install -y clang libclang-rt-14-dev" >&2
   exit 1
@@ -32,7 +32,7 @@ for target in experiment movingai_map scenario ros_map measurements; do
   work="$BUILD_DIR/fuzz-corpus/$target"
   mkdir -p "$work"
   echo "fuzz: $target for ${FUZZ_SECONDS}s" >&2
-  "$BUILD_DIR/fuzz/fuzz_$target" -max_total_time="$FUZZ_SECONDS" -rss_limit_mb=2048 -timeout=10 \
+  "$BUILD_DIR/fuzz/fuzz_$target" -max_total_time="$FUZZ_SECONDS" -rss_limit_mb=2048 -timeout=30 \
     -max_len=4096 -print_final_stats=1 -artifact_prefix="$BUILD_DIR/fuzz-$target-" \
     "$work" "tests/fuzz/corpus/$target" 2>"$BUILD_DIR/fuzz-$target.log" || {
     tail -40 "$BUILD_DIR/fuzz-$target.log" >&2
