@@ -175,10 +175,12 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
           } else {
             // A column only this input has is added to the output's table.
             const auto mine = columns_of(db.db, "main", table);
-            for (const auto& [name, type] : columns_of(db.db, "src", table))
+            for (const auto& column : columns_of(db.db, "src", table)) {
+              const std::string& name = column.first;  // not a structured binding: clang 14 cannot capture one
               if (std::none_of(mine.begin(), mine.end(), [&](const auto& c) { return c.first == name; }))
-                db.exec("ALTER TABLE main." + quote_id(table) + " ADD COLUMN " + quote_id(name) + " " + type,
+                db.exec("ALTER TABLE main." + quote_id(table) + " ADD COLUMN " + quote_id(name) + " " + column.second,
                         in, "cannot add column " + name + " of table " + table);
+            }
           }
           std::string cols;
           for (const auto& c : columns_of(db.db, "src", table))
