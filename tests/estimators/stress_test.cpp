@@ -30,13 +30,7 @@
 #include "estimators/filter.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define FORESIGHT_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FORESIGHT_ASAN 1
-#endif
-#endif
+#include "tests/sanitizer.hpp"
 
 namespace foresight::estimators {
 namespace {

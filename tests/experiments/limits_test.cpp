@@ -23,13 +23,7 @@
 
 #include "cli.hpp"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define FORESIGHT_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FORESIGHT_ASAN 1
-#endif
-#endif
+#include "tests/sanitizer.hpp"
 
 using namespace foresight::testing;
 namespace fs = std::filesystem;

@@ -10,24 +10,14 @@
 using namespace foresight;
 using namespace foresight::planners;
 
+using foresight::testing::make_planner;
+
 namespace {
-
-const foresight::testing::PlannerTables& tables() {
-  static foresight::testing::PlannerTables t;
-  return t;
-}
-
-std::vector<std::string> planner_names() {
-  std::vector<std::string> out;
-  for (const auto* p : tables().planners.plugins()) out.push_back(p->name);
-  return out;
-}
 
 class PlannerContract : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<Planner> make() {
-    return tables().planners.make(
-        resolve_plugin("planner", json(GetParam()), {"t", ""}, tables().lookup()));
+    return make_planner(json(GetParam()));
   }
 };
 
@@ -173,11 +163,11 @@ TEST_P(PlannerContract, StartOrGoalOutsideTheGrid) {
   EXPECT_TRUE(r.path.empty());
 }
 
-INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(planner_names()),
+INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(foresight::testing::planner_names()),
                          [](const auto& info) { return info.param; });
 
 TEST(PlannerContractSuite, RunsAgainstEveryPlanner) {
-  const auto names = planner_names();
+  const auto names = foresight::testing::planner_names();
   for (const char* n : {"astar", "spacetime_astar", "sipp", "dstar_lite"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
 }

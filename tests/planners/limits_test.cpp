@@ -14,23 +14,14 @@
 using namespace foresight;
 using namespace foresight::planners;
 
+using foresight::testing::make_planner;
+
 namespace {
-
-const foresight::testing::PlannerTables& tables() {
-  static foresight::testing::PlannerTables t;
-  return t;
-}
-
-std::vector<std::string> planner_names() {
-  std::vector<std::string> out;
-  for (const auto* p : tables().planners.plugins()) out.push_back(p->name);
-  return out;
-}
 
 class PlannerLimits : public ::testing::TestWithParam<std::string> {
  protected:
   std::unique_ptr<Planner> make() {
-    return tables().planners.make(resolve_plugin("planner", json(GetParam()), {"t", ""}, tables().lookup()));
+    return make_planner(json(GetParam()));
   }
   bool ompl() const { return GetParam().rfind("ompl", 0) == 0 || GetParam().find("rrt") != std::string::npos; }
   // A found path starts at the start and ends at the goal on free cells.
@@ -148,7 +139,7 @@ TEST_P(PlannerLimits, LargestGrid) {
   if (r.status == PlanStatus::found) expect_valid(r, g, s, t);
 }
 
-INSTANTIATE_TEST_SUITE_P(Every, PlannerLimits, ::testing::ValuesIn(planner_names()),
+INSTANTIATE_TEST_SUITE_P(Every, PlannerLimits, ::testing::ValuesIn(foresight::testing::planner_names()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -17,16 +17,13 @@
 using namespace foresight;
 using namespace foresight::planners;
 
-namespace {
+using foresight::testing::make_planner;
 
-const foresight::testing::PlannerTables& tables() {
-  static foresight::testing::PlannerTables t;
-  return t;
-}
+namespace {
 
 std::unique_ptr<Planner> make(json j) {
   j["type"] = "ompl";
-  return tables().planners.make(resolve_plugin("planner", j, {"t", ""}, tables().lookup()));
+  return make_planner(j);
 }
 
 /// Radius of the disc the planner builds for N(m, C) with the default settings.
@@ -284,7 +281,7 @@ TEST(Ompl, CapabilitiesSayContinuous) {
 
 std::string validation_error(const json& j) {
   try {
-    (void)resolve_plugin("planner", j, {"exp.json", "/methods/0/planner"}, tables().lookup());
+    (void)resolve_plugin("planner", j, {"exp.json", "/methods/0/planner"}, foresight::testing::planner_tables().lookup());
   } catch (const InputError& e) {
     return e.what();
   }
