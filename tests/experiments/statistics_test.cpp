@@ -26,6 +26,9 @@ TEST(Statistics, WilsonKnownValues) {
   std::tie(lo, hi) = wilson95(10, 10);
   EXPECT_NEAR(lo, 0.722467200, 1e-9);
   EXPECT_NEAR(hi, 1.0, 1e-12);
+  std::tie(lo, hi) = wilson95(100, 100);
+  EXPECT_NEAR(lo, 0.963007, 1e-6);
+  EXPECT_NEAR(hi, 1.0, 1e-12);
   std::tie(lo, hi) = wilson95(0, 0);
   EXPECT_EQ(lo, 0.0);
   EXPECT_EQ(hi, 1.0);
