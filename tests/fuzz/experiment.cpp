@@ -7,11 +7,7 @@
 using namespace foresight;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
-  static experiments::Plugins* plugins = [] {
-    auto* p = new experiments::Plugins;
-    experiments::register_builtin(*p);
-    return p;
-  }();
+  const experiments::Plugins* plugins = &fuzz::builtin_plugins();
   const std::string file = fuzz::write_file("experiment.json", reinterpret_cast<const char*>(data), size);
   fuzz::expect_input_error_or_success([&] { (void)experiments::find_problems(file, {}, *plugins); });
   fuzz::expect_input_error_or_success([&] {

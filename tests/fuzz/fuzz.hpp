@@ -12,8 +12,20 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "experiments/plugins.hpp"
 
 namespace foresight::fuzz {
+
+/// Every built-in plugin, registered once per process (never freed: a
+/// fuzz process ends by exiting).
+inline const experiments::Plugins& builtin_plugins() {
+  static const experiments::Plugins* plugins = [] {
+    auto* p = new experiments::Plugins;
+    experiments::register_builtin(*p);
+    return p;
+  }();
+  return *plugins;
+}
 
 inline const std::filesystem::path& scratch() {
   static const std::filesystem::path dir = [] {
