@@ -532,22 +532,51 @@ std::string result_text(const TrialResult& r) {
          fixed(r.path_length, 2);
 }
 
-int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
-  po::options_description opts("foresight replay");
+// The options replay and render share: DIR, --trial, --config.
+void trial_options(po::options_description& opts) {
   opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
-      "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)")(
-      "method", po::value<std::string>(), "one method's label (default: every method)");
+      "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)");
+}
+
+// Parses a command whose one positional argument is a results directory;
+// false when it printed its help.
+bool parse_dir_command(const std::vector<std::string>& args, const po::options_description& opts,
+                       po::variables_map& vm) {
   po::positional_options_description pos;
   pos.add("dir", 1);
-  const po::variables_map vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    std::cout << opts;
-    return 0;
-  }
+  vm = parse(args, opts, pos);
+  if (!vm.count("help")) return true;
+  std::cout << opts;
+  return false;
+}
+
+// One trial of a results directory: its database, experiment and indices.
+struct RecordedTrial {
+  std::string db;
+  ExperimentSpec spec;
+  int config = 0, trial = 0;
+};
+
+RecordedTrial recorded_trial(const po::variables_map& vm, const Plugins& plugins) {
   if (!vm.count("dir")) throw Usage("missing the results directory");
-  const std::string db = results_db(vm["dir"].as<std::string>());
-  const ExperimentSpec spec = load_recorded_experiment(db, plugins);
-  const int config = config_index(vm, spec), trial = trial_index(vm, spec);
+  RecordedTrial rt;
+  rt.db = results_db(vm["dir"].as<std::string>());
+  rt.spec = load_recorded_experiment(rt.db, plugins);
+  rt.config = config_index(vm, rt.spec);
+  rt.trial = trial_index(vm, rt.spec);
+  return rt;
+}
+
+int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
+  po::options_description opts("foresight replay");
+  trial_options(opts);
+  opts.add_options()("method", po::value<std::string>(), "one method's label (default: every method)");
+  po::variables_map vm;
+  if (!parse_dir_command(args, opts, vm)) return 0;
+  const RecordedTrial rt = recorded_trial(vm, plugins);
+  const std::string& db = rt.db;
+  const ExperimentSpec& spec = rt.spec;
+  const int config = rt.config, trial = rt.trial;
   std::vector<int> methods;
   if (vm.count("method")) methods.push_back(method_index(spec, vm["method"].as<std::string>(), "--method"));
   else
@@ -614,25 +643,20 @@ int cmd_report(const std::vector<std::string>& args) {
 
 int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
   po::options_description opts("foresight render");
-  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
-      "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)")(
-      "methods", po::value<std::string>(), "comma-separated method labels (default: every method)")(
+  trial_options(opts);
+  opts.add_options()("methods", po::value<std::string>(), "comma-separated method labels (default: every method)")(
       "out,o", po::value<std::string>(), "FIG.svg or FIG.png");
-  po::positional_options_description pos;
-  pos.add("dir", 1);
-  const po::variables_map vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    std::cout << opts;
-    return 0;
-  }
+  po::variables_map vm;
+  if (!parse_dir_command(args, opts, vm)) return 0;
   if (!vm.count("dir")) throw Usage("missing the results directory");
   if (!vm.count("out")) throw Usage("missing --out FIG.svg|FIG.png");
   const std::string out = vm["out"].as<std::string>();
   const std::string ext = fs::path(out).extension().string();
   if (ext != ".svg" && ext != ".png") throw InputError(out, "expected a file name ending in .svg or .png");
-  const std::string db = results_db(vm["dir"].as<std::string>());
-  const ExperimentSpec spec = load_recorded_experiment(db, plugins);
-  const int config = config_index(vm, spec), trial = trial_index(vm, spec);
+  const RecordedTrial rt = recorded_trial(vm, plugins);
+  const std::string& db = rt.db;
+  const ExperimentSpec& spec = rt.spec;
+  const int config = rt.config, trial = rt.trial;
   std::vector<int> methods;
   if (vm.count("methods")) {
     std::stringstream ss(vm["methods"].as<std::string>());
