@@ -45,3 +45,37 @@ TEST(Forecast, ResetSizesAndValidity) {
   f.reset(0, 3, 4);
   EXPECT_TRUE(f.valid(1));
 }
+
+TEST(Forecast, SingleGaussianIsItsOwnComponent) {
+  Forecast f;
+  f.reset(3, 2, 4);
+  f.mean(1, 0) = Vec2(2.0, 3.0);
+  f.cov(1, 0) = Mat2::Identity() * 0.5;
+  EXPECT_EQ(f.max_components(), 1);
+  EXPECT_EQ(f.components(1, 0), 1);
+  EXPECT_DOUBLE_EQ(f.weight(1, 0, 0), 1.0);
+  EXPECT_EQ(f.mean(1, 0, 0), Vec2(2.0, 3.0));
+  EXPECT_EQ(f.cov(1, 0, 0), Mat2::Identity() * 0.5);
+}
+
+TEST(Forecast, MixtureMomentsAreMatched) {
+  // Two equal terms at x = 1 and x = 3 with unit covariance: mean 2, var_x = 1 + 1.
+  Forecast f;
+  f.reset(0, 1, 2, 3);
+  f.set_components(2, 0, 2);
+  f.set_component(2, 0, 0, 1.0, Vec2(1.0, 5.0), Mat2::Identity());
+  f.set_component(2, 0, 1, 1.0, Vec2(3.0, 5.0), Mat2::Identity());
+  f.finish_mixture(2, 0);
+  EXPECT_EQ(f.components(2, 0), 2);
+  EXPECT_DOUBLE_EQ(f.weight(2, 0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(f.mean(2, 0).x(), 2.0);
+  EXPECT_DOUBLE_EQ(f.mean(2, 0).y(), 5.0);
+  EXPECT_DOUBLE_EQ(f.cov(2, 0)(0, 0), 2.0);
+  EXPECT_DOUBLE_EQ(f.cov(2, 0)(1, 1), 1.0);
+  EXPECT_DOUBLE_EQ(f.cov(2, 0)(0, 1), 0.0);
+  // Other ticks keep one Gaussian.
+  EXPECT_EQ(f.components(1, 0), 1);
+  // A reset forgets the mixture.
+  f.reset(0, 1, 2, 3);
+  EXPECT_EQ(f.components(2, 0), 1);
+}
