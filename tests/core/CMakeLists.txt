@@ -1,1 +1,1 @@
-foresight_add_test(test_core params_test.cpp grid_test.cpp LIBS foresight::core)
+foresight_add_test(test_core params_test.cpp grid_test.cpp input_test.cpp LIBS foresight::core)
