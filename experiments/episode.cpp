@@ -8,6 +8,7 @@
 #include <zlib.h>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "experiments/trial.hpp"
 
 namespace foresight::experiments {
@@ -140,7 +141,7 @@ std::string deflate_text(const std::string& text) {
   return out;
 }
 
-std::string inflate_text(const std::string& data) {
+std::string inflate_text(const std::string& data, size_t max_bytes) {
   z_stream zs{};
   if (inflateInit(&zs) != Z_OK) throw std::runtime_error("zlib: cannot start decompression");
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
@@ -153,6 +154,10 @@ std::string inflate_text(const std::string& data) {
     zs.avail_out = sizeof buf;
     rc = inflate(&zs, Z_NO_FLUSH);
     out.append(buf, sizeof buf - zs.avail_out);
+    if (out.size() > max_bytes) {  // a zlib bomb: 3 MB once inflated to gigabytes
+      inflateEnd(&zs);
+      throw std::length_error("decompresses to more than " + std::to_string(max_bytes) + " bytes");
+    }
     if (rc == Z_BUF_ERROR && zs.avail_in == 0) break;
   }
   inflateEnd(&zs);
@@ -225,8 +230,18 @@ std::optional<json> load_episode(const std::string& path, const EpisodeKey& key)
   } catch (const std::exception& e) {
     throw InputError(where, e.what());
   }
-  json j = json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) throw InputError(where, "the episode is not a JSON object");
+  json j;
+  try {
+    j = parse_json_strict(text, "episode");
+  } catch (const InputError& e) {
+    throw InputError(where, std::string("the episode is not valid JSON: ") + e.what());
+  }
+  // What every reader of an episode takes for granted (render, report).
+  if (!j.is_object()) throw InputError(where, "the episode is not a JSON object");
+  for (const char* k : {"width", "height"})
+    if (!j.contains(k) || !j[k].is_number_integer() || j[k].get<long long>() < 1 || j[k].get<long long>() > 65536)
+      throw InputError(where, std::string("the episode's '") + k + "' is not a grid side in [1, 65536]");
+  if (!j.contains("ticks") || !j["ticks"].is_array()) throw InputError(where, "the episode has no list of ticks");
   return j;
 }
 

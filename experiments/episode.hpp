@@ -51,7 +51,10 @@ json episode_json(const EpisodeTrace& e, const TrialResult& r);
 
 /// zlib compression of `text` (level 1: recording speed over size) and back. inflate throws std::runtime_error on corrupt data.
 std::string deflate_text(const std::string& text);
-std::string inflate_text(const std::string& data);
+/// Episodes decompress to at most this many bytes (the largest recorded here: a few MB).
+inline constexpr size_t kMaxEpisodeBytes = size_t{64} << 20;
+/// Throws std::length_error beyond `max_bytes` (a zlib bomb), std::runtime_error when corrupt.
+std::string inflate_text(const std::string& data, size_t max_bytes = kMaxEpisodeBytes);
 
 /// A stored episode's key.
 struct EpisodeKey {

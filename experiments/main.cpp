@@ -14,12 +14,17 @@
 
 #include <boost/program_options.hpp>
 
+#include "core/cleanup.hpp"
 #include "core/error.hpp"
+#include "core/escape.hpp"
+#include "core/input.hpp"
+#include "core/lock.hpp"
 #include "experiments/baseline.hpp"
 #include "experiments/episode.hpp"
 #include "experiments/plugins.hpp"
 #include "experiments/recorder.hpp"
 #include "experiments/report.hpp"
+#include "experiments/results/integrity.hpp"
 #include "experiments/results_io.hpp"
 #include "experiments/run.hpp"
 #include "experiments/spec.hpp"
@@ -35,6 +40,9 @@ using namespace foresight;
 using namespace foresight::experiments;
 
 namespace {
+
+// More worker threads than this is a typing error, not a machine.
+constexpr int kMaxJobs = 4096;
 
 const char* kUsage =
     "usage: foresight COMMAND ...\n"
@@ -58,7 +66,8 @@ const char* kUsage =
 
 /// A message as one line: control characters from the input (a JSON key
 /// with "\n", a CR in a CSV cell) are escaped, so stderr keeps one line per error.
-std::string one_line(const std::string& m) {
+std::string one_line(const std::string& message) {
+  const std::string m = valid_utf8(message);  // invalid UTF-8 from a file or an argument as U+FFFD
   std::string out;
   for (const char c : m) {
     if (static_cast<unsigned char>(c) >= 0x20 && c != 0x7f) {
@@ -88,15 +97,8 @@ po::variables_map parse(const std::vector<std::string>& args, const po::options_
   return vm;
 }
 
-void write_file_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw InputError(tmp.string(), "cannot write");
-  }
-  fs::rename(tmp, path);
-}
+// Through a temporary file renamed at the end, removed on error and on SIGTERM (core/input.hpp).
+void write_file_atomic(const fs::path& path, const std::string& text) { write_output_file(path.string(), text); }
 
 int cmd_list(const std::vector<std::string>& args, const Plugins& plugins) {
   po::options_description opts("foresight list");
@@ -259,8 +261,10 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   if (!study.any()) planning.emplace(load(vm, plugins));
   else if (record > 0) throw InputError("--record", "episodes are recorded for planning experiments only, not studies");
   if (!vm.count("out")) throw Usage("missing --out DIR");
+  if (vm["out"].as<std::string>().empty()) throw InputError("--out", "an empty path; expected a results directory");
   const int jobs = vm["jobs"].as<int>();
   if (jobs < 1) throw InputError("--jobs", "expected at least 1 job");
+  if (jobs > kMaxJobs) throw InputError("--jobs", "expected at most " + std::to_string(kMaxJobs) + " jobs");
   const bool resume = vm.count("resume") != 0;
   if (resume && vm.count("force")) throw InputError("--resume", "--force and --resume exclude each other");
   Shard shard;
@@ -274,9 +278,16 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(out.string(), "--out exists and is not a directory");
+  // One writer per results database: the lock first, before anything is read or removed.
+  std::optional<WriterLock> lock;
+  if (fs::is_directory(out, ec)) lock.emplace(db.string());
+  // A run killed before its first transaction leaves a database without tables: nothing to resume.
+  if (resume && fs::exists(db, ec) && is_empty_database(db.string()))
+    for (const char* f : {"results.db", "results.db-wal", "results.db-shm"}) fs::remove(out / f, ec);
   const bool append = resume && fs::exists(db, ec);
   RecordedRun recorded;
   if (append) {
+    check_versions(db.string());
     recorded = read_recorded_run(db.string());
     if (recorded.digest != planning->digest)
       throw InputError(db.string(), "was recorded for another experiment (digest " + recorded.digest +
@@ -292,6 +303,7 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     fs::create_directories(out, ec);
     if (ec) throw InputError(out.string(), "cannot create the results directory: " + ec.message());
   }
+  if (!lock) lock.emplace(db.string());
   if (::access(out.c_str(), W_OK) != 0)
     throw InputError(out.string(), "the results directory is not writable");
   if (!append)
@@ -313,11 +325,17 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     md = pedestrians_markdown(*study.pedestrians, summary);
   } else {
     const ExperimentSpec& spec = *planning;
-    {
+    try {
       std::optional<Recorder> recorder;
       if (append) recorder.emplace(db.string(), Recorder::Append{});
       else recorder.emplace(db.string(), spec, command, shard.text());
       run_missing(plugins, spec, jobs, shard, recorded.rows, *recorder, progress, record);
+    } catch (...) {
+      // A run that fails before its first row leaves no database.
+      if (!append && (!fs::exists(db, ec) || is_empty_database(db.string()) || count_result_rows(db.string()) == 0))
+        for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "results.db-journal"})
+          fs::remove(out / f, ec);
+      throw;
     }
     // The summary of what the database holds (a shard's share, or a resumed run's whole).
     std::tie(summary, md) = summary_of(spec, db.string());
@@ -331,17 +349,21 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
 int cmd_merge(const std::vector<std::string>& args) {
   po::options_description opts("foresight merge");
   opts.add_options()("help,h", "this help")("force", "overwrite OUT.db")(
+      "partial", "merge inputs whose shard is incomplete too (an interrupted run)")(
       "files", po::value<std::vector<std::string>>(), "OUT.db IN.db...");
   po::positional_options_description pos;
   pos.add("files", -1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << "usage: foresight merge OUT.db IN.db... [--force]\n" << opts;
+    std::cout << "usage: foresight merge OUT.db IN.db... [--force] [--partial]\n" << opts;
     return 0;
   }
   const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
   if (files.size() < 2) throw Usage("merge needs OUT.db and at least one IN.db");
-  merge_databases(files[0], {files.begin() + 1, files.end()}, vm.count("force") != 0);
+  MergeOptions mo;
+  mo.force = vm.count("force") != 0;
+  mo.partial = vm.count("partial") != 0;
+  merge_databases(files[0], {files.begin() + 1, files.end()}, mo);
   const RecordedRun run = read_recorded_run(files[0]);
   std::cout << files[0] << ": " << run.rows.size() << " rows from " << files.size() - 1 << " database(s)\n";
   return 0;
@@ -382,19 +404,20 @@ int cmd_export(const std::vector<std::string>& args) {
   po::options_description opts("foresight export");
   opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
       "csv", po::value<std::string>(), "one CSV row per trial and method (RFC 4180)")(
-      "ompl", po::value<std::string>(), "a directory of OMPL benchmark logs, one per configuration");
+      "ompl", po::value<std::string>(), "a directory of OMPL benchmark logs, one per configuration")(
+      "force", "write into a FIFO, device or through a symbolic link (/dev/stdout)");
   po::positional_options_description pos;
   pos.add("dir", 1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << "usage: foresight export DIR (--csv FILE | --ompl OUTDIR)\n" << opts;
+    std::cout << "usage: foresight export DIR (--csv FILE | --ompl OUTDIR) [--force]\n" << opts;
     return 0;
   }
   if (!vm.count("dir")) throw Usage("missing the results directory");
   if (!vm.count("csv") && !vm.count("ompl")) throw Usage("export needs --csv FILE or --ompl OUTDIR");
   const std::string db = (fs::path(vm["dir"].as<std::string>()) / "results.db").string();
   if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
-  if (vm.count("csv")) export_csv(db, vm["csv"].as<std::string>());
+  if (vm.count("csv")) export_csv(db, vm["csv"].as<std::string>(), vm.count("force") != 0);
   if (vm.count("ompl"))
     for (const auto& f : export_ompl(db, vm["ompl"].as<std::string>())) std::cout << f << "\n";
   return 0;
@@ -686,6 +709,7 @@ int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  install_cleanup_handlers();  // temporary files go with SIGTERM and SIGINT
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
   try {

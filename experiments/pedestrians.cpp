@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "core/random.hpp"
 #include "estimators/filter.hpp"
 #include "experiments/recorder.hpp"
@@ -44,8 +45,7 @@ using Track = std::vector<Vec2>;
 
 // Reads `frame id x y` rows and cuts them into tracks of consecutive frames.
 std::vector<Track> read_tracks(const std::string& file, int frame_step) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, "cannot read the scene file");
+  std::istringstream in(read_input_file(file, kMaxCsvFileBytes, "scene file"));
   struct Open {
     double frame;
     size_t track;

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/escape.hpp"
+
 namespace foresight::experiments {
 
 namespace {
@@ -111,20 +113,9 @@ Ellipse covariance_ellipse(double cxx, double cxy, double cyy, double p) {
   return {std::sqrt(q * l1), std::sqrt(q * l2), 0.5 * std::atan2(2 * cxy, cxx - cyy)};
 }
 
-std::string xml_escape(const std::string& s) {
-  std::string o;
-  o.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
+// XML text and attributes: entities, and the control characters XML 1.0
+// forbids replaced (core/escape.hpp).
+std::string xml_escape(const std::string& s) { return html_escape(s); }
 
 const std::string& series_color(size_t i) {
   static const std::vector<std::string> palette = {"#0072b2", "#d55e00", "#009e73", "#cc79a7",

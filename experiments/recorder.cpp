@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "experiments/episode.hpp"
+#include "experiments/results/integrity.hpp"
 
 #include "foresight_version.hpp"
 
@@ -30,7 +31,7 @@ PRAGMA journal_mode=WAL;
 PRAGMA synchronous=NORMAL;
 CREATE TABLE experiment (id INTEGER PRIMARY KEY CHECK (id = 1), name TEXT, file TEXT, seed INTEGER,
   trials INTEGER, digest TEXT, spec_json TEXT, version TEXT, host TEXT, started TEXT, command TEXT,
-  shard TEXT);
+  shard TEXT, schema_version INTEGER, seeding_version INTEGER);
 CREATE TABLE configs (config INTEGER PRIMARY KEY, label TEXT, overrides_json TEXT, resolved_json TEXT);
 CREATE TABLE methods (method INTEGER PRIMARY KEY, label TEXT);
 CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
@@ -74,13 +75,11 @@ std::string now_iso() {
 }  // namespace
 
 void Recorder::exec(const char* sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "unknown error";
-    sqlite3_free(err);
-    throw std::runtime_error("sqlite: " + msg);
-  }
+  const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, nullptr);
+  if (rc != SQLITE_OK) sqlite_failure(db_, rc, path_, "cannot write the results database");
 }
+
+const char* results_schema_sql() { return std::strstr(kSchema, "CREATE"); }
 
 void RecordHeader::set_digest() {
   json all = json::array();
@@ -92,17 +91,26 @@ Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const st
                    const std::string& shard)
     : Recorder(path, header_of(spec, shard), command) {}
 
-Recorder::Recorder(const std::string& path, Append) {
+Recorder::Recorder(const std::string& path, Append) : path_(path) {
   (void)read_recorded_run(path);  // a foresight database, or an InputError naming it
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, nullptr) !=
-      SQLITE_OK) {
-    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
-    sqlite3_close(db_);
+  if (const int rc = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, nullptr);
+      rc != SQLITE_OK) {
+    sqlite3* db = db_;
     db_ = nullptr;
-    throw InputError(path, "cannot open the results database: " + msg);
+    try {
+      sqlite_failure(db, rc, path, "cannot open the results database");
+    } catch (...) {
+      sqlite3_close(db);
+      throw;
+    }
   }
-  exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
-  prepare_inserts();
+  try {
+    exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
+    prepare_inserts();
+  } catch (...) {
+    release();
+    throw;
+  }
 }
 
 void Recorder::prepare_inserts() {
@@ -120,60 +128,72 @@ void Recorder::prepare_inserts() {
                      nullptr);
 }
 
-Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) {
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
-    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
-    sqlite3_close(db_);
+Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) : path_(path) {
+  if (const int rc = sqlite3_open_v2(path.c_str(), &db_,
+                                     SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr);
+      rc != SQLITE_OK) {
+    sqlite3* db = db_;
     db_ = nullptr;
-    throw InputError(path, "cannot create the results database: " + msg);
+    try {
+      sqlite_failure(db, rc, path, "cannot create the results database");
+    } catch (...) {
+      sqlite3_close(db);
+      throw;
+    }
   }
-  // The PRAGMAs first (they cannot run inside a transaction), then the tables
-  // and the description in one transaction: a crash leaves all or nothing.
-  const char* tables = std::strstr(kSchema, "CREATE");
-  exec(std::string(kSchema, tables).c_str());
-  exec("BEGIN");
-  exec(tables);
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(db_,
-                     "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
-                     nullptr);
-  const std::string spec_json = spec.source.dump();
-  const std::string version = version_string(), host = host_string(), started = now_iso();
-  sqlite3_bind_text(st, 1, spec.name.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 2, spec.file.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_int64(st, 3, static_cast<sqlite3_int64>(spec.seed));
-  sqlite3_bind_int(st, 4, spec.trials);
-  sqlite3_bind_text(st, 5, spec.digest.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 6, spec_json.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 7, version.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 8, host.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 9, started.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 10, command.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 11, spec.shard.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_step(st);
-  sqlite3_finalize(st);
-  sqlite3_prepare_v2(db_, "INSERT INTO configs VALUES (?, ?, ?, ?)", -1, &st, nullptr);
-  for (const auto& c : spec.configs) {
-    const std::string o = c.overrides.dump(), r = c.resolved.dump();
-    sqlite3_bind_int(st, 1, c.index);
-    sqlite3_bind_text(st, 2, c.label.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 4, r.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_step(st);
-    sqlite3_reset(st);
+  try {
+    // The PRAGMAs first (they cannot run inside a transaction), then the tables
+    // and the description in one transaction: a crash leaves all or nothing.
+    const char* tables = std::strstr(kSchema, "CREATE");
+    exec(std::string(kSchema, tables).c_str());
+    exec("BEGIN");
+    exec(tables);
+    sqlite3_stmt* st = nullptr;
+    sqlite3_prepare_v2(db_,
+                       "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
+                       nullptr);
+    const std::string spec_json = spec.source.dump();
+    const std::string version = version_string(), host = host_string(), started = now_iso();
+    sqlite3_bind_text(st, 1, spec.name.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 2, spec.file.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int64(st, 3, static_cast<sqlite3_int64>(spec.seed));
+    sqlite3_bind_int(st, 4, spec.trials);
+    sqlite3_bind_text(st, 5, spec.digest.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 6, spec_json.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 7, version.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 8, host.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 9, started.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 10, command.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 11, spec.shard.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int(st, 12, kSchemaVersion);
+    sqlite3_bind_int(st, 13, kSeedingVersion);
+    step_header(st);
+    sqlite3_finalize(st);
+    sqlite3_prepare_v2(db_, "INSERT INTO configs VALUES (?, ?, ?, ?)", -1, &st, nullptr);
+    for (const auto& c : spec.configs) {
+      const std::string o = c.overrides.dump(), r = c.resolved.dump();
+      sqlite3_bind_int(st, 1, c.index);
+      sqlite3_bind_text(st, 2, c.label.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(st, 3, o.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(st, 4, r.c_str(), -1, SQLITE_TRANSIENT);
+      step_header(st);
+      sqlite3_reset(st);
+    }
+    sqlite3_finalize(st);
+    sqlite3_prepare_v2(db_, "INSERT INTO methods VALUES (?, ?)", -1, &st, nullptr);
+    for (size_t m = 0; m < spec.methods.size(); ++m) {
+      sqlite3_bind_int(st, 1, static_cast<int>(m));
+      sqlite3_bind_text(st, 2, spec.methods[m].c_str(), -1, SQLITE_TRANSIENT);
+      step_header(st);
+      sqlite3_reset(st);
+    }
+    sqlite3_finalize(st);
+    exec("COMMIT");
+    prepare_inserts();
+  } catch (...) {
+    release();
+    throw;
   }
-  sqlite3_finalize(st);
-  sqlite3_prepare_v2(db_, "INSERT INTO methods VALUES (?, ?)", -1, &st, nullptr);
-  for (size_t m = 0; m < spec.methods.size(); ++m) {
-    sqlite3_bind_int(st, 1, static_cast<int>(m));
-    sqlite3_bind_text(st, 2, spec.methods[m].c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_step(st);
-    sqlite3_reset(st);
-  }
-  sqlite3_finalize(st);
-  exec("COMMIT");
-  prepare_inserts();
 }
 
 void Recorder::add_episode(int config, int trial, int method, const std::string& episode_text) {
@@ -188,12 +208,15 @@ void Recorder::add_episode(int config, int trial, int method, const std::string&
   finish(st);
 }
 
-Recorder::~Recorder() {
-  sqlite3_finalize(insert_);
-  sqlite3_finalize(insert_tracking_);
-  sqlite3_finalize(insert_pedestrians_);
-  sqlite3_finalize(insert_episode_);
+Recorder::~Recorder() { release(); }
+
+void Recorder::release() {
+  for (sqlite3_stmt** st : {&insert_, &insert_tracking_, &insert_pedestrians_, &insert_episode_}) {
+    sqlite3_finalize(*st);
+    *st = nullptr;
+  }
   if (db_) sqlite3_close(db_);
+  db_ = nullptr;
 }
 
 void Recorder::add(const TrialResult& r) {
@@ -245,9 +268,30 @@ void Recorder::add(const PedestrianScore& r) {
 
 void Recorder::finish(sqlite3_stmt* st) {
   const int rc = sqlite3_step(st);
+  if (rc != SQLITE_DONE) {
+    // The message first: reset() would replace it.
+    try {
+      sqlite_failure(db_, rc, path_, "cannot store a row");
+    } catch (...) {
+      sqlite3_reset(st);
+      sqlite3_clear_bindings(st);
+      throw;
+    }
+  }
   sqlite3_reset(st);
   sqlite3_clear_bindings(st);
-  if (rc != SQLITE_DONE) throw std::runtime_error(std::string("sqlite insert: ") + sqlite3_errmsg(db_));
+}
+
+void Recorder::step_header(sqlite3_stmt* st) {
+  const int rc = sqlite3_step(st);
+  if (rc != SQLITE_DONE) {
+    try {
+      sqlite_failure(db_, rc, path_, "cannot write the experiment's description");
+    } catch (...) {
+      sqlite3_finalize(st);
+      throw;
+    }
+  }
 }
 
 void Recorder::add(const TrackingRun& r) {
@@ -268,6 +312,7 @@ void Recorder::add(const TrackingRun& r) {
 }
 
 RecordedRun read_recorded_run(const std::string& path) {
+  check_integrity(path);  // a damaged page, a key twice, a row outside the plan: exit 2, never a summary
   sqlite3* db = nullptr;
   if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
     sqlite3_close(db);

@@ -2,8 +2,9 @@
 //
 // Tables:
 //   experiment(id = 1, name, file, seed, trials, digest, spec_json, version, host, started, command,
-//          shard)   (shard: "K/N" for `run --shard K/N`, the merged shards' list after
-//          `merge`, "" for a whole run)
+//          shard, schema_version, seeding_version)   (shard: "K/N" for `run --shard K/N`, the
+//          merged shards' list after `merge`, "" for a whole run; the versions:
+//          experiments/results/integrity.hpp)
 //   configs(config, label, overrides_json, resolved_json)
 //   methods(method, label)
 //   trials(config, trial, method, seed, success, failure, ticks, path_length, plans,
@@ -78,6 +79,9 @@ class Recorder {
   void exec(const char* sql);
   void prepare_inserts();
   void finish(sqlite3_stmt* st);  // steps, resets, throws on failure
+  void step_header(sqlite3_stmt* st);  // steps a statement of the description; finalises it on failure
+  void release();                      // finalises the statements, closes the database
+  std::string path_;
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_ = nullptr;
   sqlite3_stmt* insert_tracking_ = nullptr;
@@ -85,6 +89,10 @@ class Recorder {
   sqlite3_stmt* insert_episode_ = nullptr;
   std::mutex mutex_;
 };
+
+/// The CREATE TABLE statements of the results schema (the tables above):
+/// what merge makes its output from, never an input's own schema text.
+const char* results_schema_sql();
 
 /// What a results database says about the run that made it (for resume,
 /// merge and summary): the experiment row and the keys of its trial rows.
@@ -98,7 +106,8 @@ struct RecordedRun {
   };
   std::vector<Key> rows;  // sorted
 };
-/// Throws InputError naming `path` when it is not a foresight results database.
+/// Throws InputError naming `path` when it is not a foresight results
+/// database, or a damaged one (check_integrity, results/integrity.hpp).
 RecordedRun read_recorded_run(const std::string& path);
 
 /// Reads every trial row of a results database (for tests and reports).

@@ -1,6 +1,7 @@
 // Figure 1 (docs/report.md): one trial's paths on one map, drawn on a
 // Canvas; the SVG canvas of plot.hpp, or a Cairo canvas for PNG.
 #include <cairo.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/cleanup.hpp"
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "experiments/report.hpp"
 
 namespace fs = std::filesystem;
@@ -192,23 +195,26 @@ void write_figure(const std::string& path, const std::vector<json>& episodes, co
                   const std::string& title) {
   if (episodes.empty()) throw InputError(path, "nothing to draw");
   const auto [w, h] = figure_size(episodes[0]["width"].get<int>(), episodes[0]["height"].get<int>());
-  const fs::path p = path, tmp = path + ".tmp";
+  const fs::path p = path;
   const std::string ext = p.extension().string();
   if (ext == ".svg") {
     SvgCanvas cv(w, h);
     cv.rect(0, 0, w, h, {"none", "#ffffff"});
     draw_figure(cv, episodes, labels, title);
-    std::ofstream out(tmp, std::ios::binary);
-    out << cv.str() << "\n";
-    if (!out) throw InputError(tmp.string(), "cannot write");
+    write_output_file(path, cv.str() + "\n");  // through a temporary file, removed on any error
   } else if (ext == ".png") {
+    check_output_target(path);
+    TempPath tmp(path + ".tmp-" + std::to_string(::getpid()));
     CairoCanvas cv(static_cast<int>(std::ceil(w)), static_cast<int>(std::ceil(h)));
     draw_figure(cv, episodes, labels, title);
-    cv.write_png(tmp.string());
+    cv.write_png(tmp.path());
+    std::error_code ec;
+    fs::rename(tmp.path(), p, ec);
+    if (ec) throw InputError(path, "cannot write: " + ec.message());
+    tmp.keep();
   } else {
     throw InputError(path, "expected a file name ending in .svg or .png");
   }
-  fs::rename(tmp, p);
 }
 
 }  // namespace foresight::experiments

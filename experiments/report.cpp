@@ -11,7 +11,10 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/escape.hpp"
+#include "core/input.hpp"
 #include "experiments/episode.hpp"
+#include "experiments/results/integrity.hpp"
 #include "experiments/spec.hpp"
 
 namespace fs = std::filesystem;
@@ -122,12 +125,7 @@ if(status.getAttribute('data-state')!=='js-error')status.setAttribute('data-stat
 })();
 )js";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return read_input_file(p.string(), kMaxJsonFileBytes); }
 
 double num(const json& g, const std::string& key) {
   if (!g.is_object() || !g.contains(key)) return std::nan("");
@@ -429,6 +427,7 @@ void thin(json& ep, size_t stride) {
 json inline_episodes(const fs::path& db, const json& summary, const ReportOptions& o, ReportInfo& info) {
   json out = json::array();
   if (!fs::exists(db)) return out;
+  check_integrity(db.string());
   const auto keys = list_episodes(db.string());
   std::map<std::pair<int, int>, std::vector<EpisodeKey>> trials;  // (trial, config) -> methods
   std::set<int> with_episodes;
@@ -480,15 +479,6 @@ json inline_episodes(const fs::path& db, const json& summary, const ReportOption
   return out;
 }
 
-// "</script>" may not appear inside an inline script.
-std::string script_safe(std::string s) {
-  size_t at = 0;
-  while ((at = s.find("</", at)) != std::string::npos) {
-    s.replace(at, 2, "<\\/");
-    at += 3;
-  }
-  return s;
-}
 
 }  // namespace
 
@@ -506,7 +496,24 @@ json viewer_episode(const json& episode) {
   return v;
 }
 
+namespace {
+std::string build_report(const std::string& dir, const ReportOptions& options, ReportInfo* info_out);
+}  // namespace
+
+// A summary.json with a value of an unexpected type (a string where a number
+// is) is bad input: one line naming the file, exit 2.
 std::string make_report(const std::string& dir, const ReportOptions& options, ReportInfo* info_out) {
+  try {
+    return build_report(dir, options, info_out);
+  } catch (const json::exception& e) {
+    std::string what = e.what();
+    if (auto q = what.find("] "); q != std::string::npos) what = what.substr(q + 2);
+    throw InputError((fs::path(dir) / "summary.json").string(), "not a summary foresight wrote: " + excerpt(what, 120));
+  }
+}
+
+namespace {
+std::string build_report(const std::string& dir, const ReportOptions& options, ReportInfo* info_out) {
   const fs::path d = dir, sj = d / "summary.json";
   if (!fs::is_directory(d)) throw InputError(dir, "not a results directory");
   if (!fs::exists(sj)) throw InputError(sj.string(), "missing: run 'foresight run' (or 'foresight summary') first");
@@ -560,12 +567,14 @@ std::string make_report(const std::string& dir, const ReportOptions& options, Re
                      "</style><script>window.onerror=function(m,u,l){var s=document.getElementById('status');"
                      "if(s){s.setAttribute('data-state','js-error');s.textContent='js-error: '+m+' line '+l;}};"
                      "</script></head>\n<body>\n<div id=\"status\" data-state=\"loading\"></div>\n" +
-                     body + "<script type=\"application/json\" id=\"episodes\">" + script_safe(episodes.dump()) +
+                     body + "<script type=\"application/json\" id=\"episodes\">" + script_json(episodes) +
                      "</script>\n<script>" + kViewerScript + "</script>\n</body></html>\n";
   info.bytes = html.size();
   if (info_out) *info_out = info;
   return html;
 }
 
+
+}  // namespace
 
 }  // namespace foresight::experiments

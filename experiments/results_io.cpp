@@ -3,17 +3,24 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <sqlite3.h>
 
+#include "core/cleanup.hpp"
 #include "core/error.hpp"
+#include "core/escape.hpp"
+#include "core/input.hpp"
+#include "core/lock.hpp"
+#include "experiments/results/integrity.hpp"
 
 namespace foresight::experiments {
 
@@ -113,33 +120,70 @@ bool is_header_table(const std::string& t) { return t == "experiment" || t == "c
 
 }  // namespace
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw InputError(tmp, "cannot write");
+void write_text_atomic(const std::string& path, const std::string& text) { write_output_file(path, text); }
+
+namespace {
+
+// The tables of the results schema, in the order merge fills them.
+const std::vector<std::string> kTables = {"experiment", "configs",           "methods", "trials",
+                                          "tracking_runs", "pedestrian_scores", "episodes"};
+
+// Rows a shard "K/N" (or "" for the whole run) of a database should hold.
+std::optional<long long> rows_expected(const RecordedRun& r, long long configs, long long methods) {
+  long long k = 1, n = 1;
+  if (!r.shard.empty()) {
+    char extra = 0;
+    if (std::sscanf(r.shard.c_str(), "%lld/%lld%c", &k, &n, &extra) != 2 || n < 1 || k < 1 || k > n)
+      return std::nullopt;  // a merged database: its shards were checked when it was merged
   }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw InputError(path, "cannot write: " + ec.message());
+  const long long units = configs * r.trials;
+  const long long owned = units / n + (units % n >= k ? 1 : 0);
+  return owned * methods;
 }
 
-void merge_databases(const std::string& out, const std::vector<std::string>& inputs, bool force) {
+long long table_rows(sqlite3* db, const std::string& schema, const std::string& table) {
+  Stmt st(db, "SELECT COUNT(*) FROM " + schema + "." + quote_id(table));
+  return st.row() ? sqlite3_column_int64(st.st, 0) : 0;
+}
+
+}  // namespace
+
+void merge_databases(const std::string& out, const std::vector<std::string>& inputs, const MergeOptions& o) {
   if (inputs.empty()) throw InputError("merge", "expected at least one input database");
   std::error_code ec;
-  if (fs::exists(out, ec) && !force)
+  if (out.empty()) throw InputError("''", "an empty path given for the merged database");
+  if (fs::exists(out, ec) && !o.force)
     throw InputError(out, "already exists; pass --force to overwrite it");
-  // Check every input before writing anything.
+  // Check every input before writing anything: no writer at work, intact,
+  // made under this schema and seeding scheme, the same experiment, complete
+  // (unless --partial), no row in two inputs.
   std::vector<RecordedRun> runs;
   std::map<RecordedRun::Key, size_t> owner;
   for (size_t i = 0; i < inputs.size(); ++i) {
     if (!fs::is_regular_file(inputs[i], ec)) throw InputError(inputs[i], "no such database file");
     if (fs::equivalent(inputs[i], out, ec)) throw InputError(inputs[i], "is also the output");
-    RecordedRun r = read_recorded_run(inputs[i]);
+    if (const auto pid = WriterLock::holder(inputs[i]))
+      throw InputError(inputs[i], "is being written by another foresight process (pid " + std::to_string(*pid) +
+                                      ", lock " + WriterLock::lock_path(inputs[i]) + "); merge it once that run ends");
+    RecordedRun r = read_recorded_run(inputs[i]);  // check_integrity first
+    check_versions(inputs[i]);
     if (i > 0 && r.digest != runs[0].digest)
       throw InputError(inputs[i], "another experiment's results (digest " + r.digest + ", " + inputs[0] +
                                       " has " + runs[0].digest + ")");
+    {
+      Db in(inputs[i], SQLITE_OPEN_READONLY);
+      for (const auto& t : tables_of(in.db, "main"))
+        if (std::find(kTables.begin(), kTables.end(), t.first) == kTables.end())
+          throw InputError(inputs[i], "unknown table '" + excerpt(t.first, 60) + "': not a table foresight writes");
+      if (!o.partial) {
+        const auto expected = rows_expected(r, table_rows(in.db, "main", "configs"), table_rows(in.db, "main", "methods"));
+        if (expected && static_cast<long long>(r.rows.size()) < *expected)
+          throw InputError(inputs[i], "incomplete: " + std::to_string(r.rows.size()) + " of " +
+                                          std::to_string(*expected) + " rows of " +
+                                          (r.shard.empty() ? std::string("the experiment") : "shard " + r.shard) +
+                                          "; finish it with run --resume, or pass --partial to merge it anyway");
+      }
+    }
     for (const auto& k : r.rows) {
       const auto [it, fresh] = owner.emplace(k, i);
       if (!fresh)
@@ -156,64 +200,53 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
     fs::create_directories(parent, ec);
     if (ec) throw InputError(parent.string(), "cannot create the output's directory: " + ec.message());
   }
-  const std::string tmp = out + ".tmp-" + std::to_string(::getpid());
-  fs::remove(tmp, ec);
-  try {
-    {
-      Db db(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI);  // inputs attach read-only
-      db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;", tmp, "cannot write");
-      std::string shards;
-      for (size_t i = 0; i < inputs.size(); ++i) {
-        const std::string& in = inputs[i];
-        db.exec("ATTACH DATABASE " + quote_text(read_only_uri(in)) + " AS src", in, "cannot read");
-        db.exec("BEGIN", tmp, "cannot write");
-        const auto have = tables_of(db.db, "main");
-        for (const auto& [table, sql] : tables_of(db.db, "src")) {
-          if (i > 0 && is_header_table(table)) continue;
-          if (!have.count(table)) {
-            db.exec(sql, in, "cannot copy the schema of table " + table);
-          } else {
-            // A column only this input has is added to the output's table.
-            const auto mine = columns_of(db.db, "main", table);
-            for (const auto& column : columns_of(db.db, "src", table)) {
-              const std::string& name = column.first;  // not a structured binding: clang 14 cannot capture one
-              if (std::none_of(mine.begin(), mine.end(), [&](const auto& c) { return c.first == name; }))
-                db.exec("ALTER TABLE main." + quote_id(table) + " ADD COLUMN " + quote_id(name) + " " + column.second,
-                        in, "cannot add column " + name + " of table " + table);
-            }
-          }
-          std::string cols;
-          for (const auto& c : columns_of(db.db, "src", table))
-            cols += (cols.empty() ? "" : ", ") + quote_id(c.first);
-          db.exec("INSERT INTO main." + quote_id(table) + " (" + cols + ") SELECT " + cols + " FROM src." +
-                      quote_id(table),
-                  in, "rows of table " + table + " clash with another input's");
-        }
-        db.exec("COMMIT", tmp, "cannot write");
-        db.exec("DETACH DATABASE src", in, "cannot close");
-        shards += (shards.empty() ? "" : " + ") + (runs[i].shard.empty() ? std::string("all") : runs[i].shard);
+  const WriterLock lock(out);
+  // Removed on every error and on SIGTERM/SIGINT (core/cleanup.hpp).
+  TempPath tmp(out + ".tmp-" + std::to_string(::getpid()), true);
+  fs::remove(tmp.path(), ec);
+  {
+    Db db(tmp.path(), SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI);  // inputs attach read-only
+    db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;", tmp.path(), "cannot write");
+    // The tables from foresight's own schema, never from an input's sqlite_master text.
+    db.exec(std::string("BEGIN; ") + results_schema_sql() + " COMMIT;", out, "cannot write");
+    std::string shards;
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      const std::string& in = inputs[i];
+      db.exec("ATTACH DATABASE " + quote_text(read_only_uri(in)) + " AS src", in, "cannot read");
+      db.exec("BEGIN", out, "cannot write");
+      const auto have = tables_of(db.db, "src");
+      for (const std::string& table : kTables) {
+        if (!have.count(table) || (i > 0 && is_header_table(table))) continue;
+        // Columns by name: those of the output's table (foresight's schema) that the input has too.
+        const auto mine = columns_of(db.db, "main", table);
+        const auto theirs = columns_of(db.db, "src", table);
+        for (const auto& c : theirs)
+          if (std::none_of(mine.begin(), mine.end(), [&](const auto& m) { return m.first == c.first; }))
+            throw InputError(in, "unknown column '" + excerpt(c.first, 60) + "' in table " + table);
+        std::string cols;
+        for (const auto& c : theirs) cols += (cols.empty() ? "" : ", ") + quote_id(c.first);
+        db.exec("INSERT INTO main." + quote_id(table) + " (" + cols + ") SELECT " + cols + " FROM src." +
+                    quote_id(table),
+                in, "rows of table " + table + " clash with another input's");
       }
-      // Indexes of the first input.
-      db.exec("ATTACH DATABASE " + quote_text(read_only_uri(inputs[0])) + " AS src", inputs[0], "cannot read");
-      {
-        std::vector<std::string> idx;
-        Stmt st(db.db, "SELECT sql FROM src.sqlite_master WHERE type = 'index' AND sql IS NOT NULL");
-        while (st.row()) idx.push_back(st.text(0));
-        for (const auto& sql : idx) db.exec(sql, inputs[0], "cannot copy an index");
-      }
-      db.exec("DETACH DATABASE src", inputs[0], "cannot close");
-      const auto cols = columns_of(db.db, "main", "experiment");
-      if (std::none_of(cols.begin(), cols.end(), [](const auto& c) { return c.first == "shard"; }))
-        db.exec("ALTER TABLE experiment ADD COLUMN shard TEXT", tmp, "cannot write");
-      db.exec("UPDATE experiment SET shard = " + quote_text("merged: " + shards), tmp, "cannot write");
-      db.exec("PRAGMA journal_mode=WAL", tmp, "cannot write");
+      db.exec("COMMIT", out, "cannot write");
+      db.exec("DETACH DATABASE src", in, "cannot close");
+      shards += (shards.empty() ? "" : " + ") + (runs[i].shard.empty() ? std::string("all") : runs[i].shard);
     }
-    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(out + suffix, ec);
-    fs::rename(tmp, out);
-  } catch (...) {
-    for (const char* suffix : {"", "-wal", "-shm", "-journal"}) fs::remove(tmp + suffix, ec);
-    throw;
+    Stmt up(db.db, "UPDATE experiment SET shard = ?, schema_version = ?, seeding_version = ?");
+    const std::string merged = "merged: " + shards;
+    sqlite3_bind_text(up.st, 1, merged.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_int(up.st, 2, kSchemaVersion);
+    sqlite3_bind_int(up.st, 3, kSeedingVersion);
+    if (sqlite3_step(up.st) != SQLITE_DONE) throw InputError(out, std::string("cannot write: ") + sqlite3_errmsg(db.db));
+    db.exec("PRAGMA journal_mode=WAL", out, "cannot write");
   }
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(out + suffix, ec);
+  if (::rename(tmp.path().c_str(), out.c_str()) != 0) {
+    const int err = errno;
+    throw InputError(out, std::string("cannot write: ") + std::strerror(err));
+  }
+  tmp.keep();
 }
 
 json completeness(const ExperimentSpec& spec, const RecordedRun& run) {
@@ -241,13 +274,6 @@ json completeness(const ExperimentSpec& spec, const RecordedRun& run) {
 
 namespace {
 
-// One CSV field, RFC 4180 quoting.
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 
 std::string real_text(double v) {
   if (!std::isfinite(v)) return "";
@@ -288,7 +314,8 @@ std::string column_text(sqlite3_stmt* st, int c) {
 
 }  // namespace
 
-void export_csv(const std::string& path, const std::string& file) {
+void export_csv(const std::string& path, const std::string& file, bool force) {
+  check_output_target(file, force);  // a FIFO or symbolic link refused before the work
   (void)read_recorded_run(path);
   Db db(path, SQLITE_OPEN_READONLY);
   Stmt st(db.db,
@@ -303,7 +330,7 @@ void export_csv(const std::string& path, const std::string& file) {
     for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(column_text(st.st, c));
     text += "\r\n";
   }
-  write_text_atomic(file, text);
+  write_output_file(file, text, force);
 }
 
 namespace {

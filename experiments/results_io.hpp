@@ -3,11 +3,16 @@
 //
 // merge: the inputs must be foresight results databases of the same
 // experiment (the same digest, spec.hpp) with no (configuration, trial,
-// method) row in two of them. Every table's rows are copied, whatever the
-// table (one that only an input has is created from that input's schema);
+// method) row in two of them, none still held by its writer (core/lock.hpp),
+// each intact and made under this schema and seeding scheme
+// (results/integrity.hpp), each shard complete unless `partial`. The output's
+// tables are made from foresight's own schema (results_schema_sql), never
+// from an input's schema text; an input's rows are copied column by column,
+// by name; a table or column foresight does not write is refused.
 // experiment, configs and methods come from the first input, and the
 // experiment row's shard lists the merged shards. The output is written to
-// a temporary file and renamed at the end: on error nothing is left.
+// a temporary file and renamed at the end: on error, SIGTERM or SIGINT
+// nothing is left.
 //
 // CSV (RFC 4180: comma-separated, CRLF line ends, a field with a comma,
 // quote, CR or LF in double quotes with quotes doubled): a header line, then
@@ -30,16 +35,21 @@
 
 namespace foresight::experiments {
 
+struct MergeOptions {
+  bool force = false;    // overwrite `out`
+  bool partial = false;  // merge an incomplete shard too
+};
 /// Merges `inputs` into `out`. Throws InputError naming the offending file.
-void merge_databases(const std::string& out, const std::vector<std::string>& inputs, bool force);
+void merge_databases(const std::string& out, const std::vector<std::string>& inputs, const MergeOptions& options);
 
 /// How complete a database is: {"rows_expected", "rows_present", "complete",
 /// "trials_missing" (how many trials lack a row),
 /// "first_missing" (up to 20 of them, "config C trial T"), "shard"}.
 json completeness(const ExperimentSpec& spec, const RecordedRun& run);
 
-/// Writes the CSV export of database `db` to `file`.
-void export_csv(const std::string& db, const std::string& file);
+/// Writes the CSV export of database `db` to `file` (core/input.hpp's
+/// write_output_file: a FIFO, device or symbolic link only with `force`).
+void export_csv(const std::string& db, const std::string& file, bool force = false);
 
 /// Writes the OMPL benchmark logs of database `db` into directory `dir`;
 /// returns the files written.

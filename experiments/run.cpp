@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <exception>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "experiments/episode.hpp"
 
 namespace foresight::experiments {
@@ -46,8 +48,19 @@ void parallel_for(long long total, int jobs, const std::function<void(long long)
   if (jobs == 1) {
     worker();
   } else {
+    // The system may refuse threads (a pids cgroup, an address-space limit):
+    // run on those it gave, with one warning, or on this thread alone.
     std::vector<std::thread> pool;
-    for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+    for (int j = 0; j < jobs; ++j) {
+      try {
+        pool.emplace_back(worker);
+      } catch (const std::system_error&) {
+        std::fprintf(stderr, "foresight: warning: --jobs %d: the system gave %zu thread(s); running on %zu\n", jobs,
+                     pool.size(), std::max<size_t>(1, pool.size()));
+        break;
+      }
+    }
+    if (pool.empty()) worker();
     for (auto& t : pool) t.join();
   }
   if (error) std::rethrow_exception(error);
@@ -92,11 +105,19 @@ std::vector<TrialResult> run_experiment(const Plugins& plugins, const Experiment
 }
 
 Shard parse_shard(const std::string& text, const std::string& where) {
+  // Digits only, K and N within 32 bits (sscanf's %d wrapped 4294967297 to 1).
   Shard s;
-  char extra = 0;
-  if (std::sscanf(text.c_str(), "%d/%d%c", &s.k, &s.n, &extra) != 2 || s.n < 1 || s.k < 1 || s.k > s.n ||
-      text.find_first_not_of("0123456789/") != std::string::npos)
-    throw InputError(where, "expected K/N with 1 <= K <= N, got '" + text + "'");
+  const auto slash = text.find('/');
+  auto number = [](const std::string& t, int& out) {
+    if (t.empty() || t.size() > 10 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    const unsigned long long v = std::stoull(t);
+    if (v > 2147483647ull) return false;
+    out = static_cast<int>(v);
+    return true;
+  };
+  if (slash == std::string::npos || !number(text.substr(0, slash), s.k) || !number(text.substr(slash + 1), s.n) ||
+      s.n < 1 || s.k < 1 || s.k > s.n)
+    throw InputError(where, "expected K/N with 1 <= K <= N <= 2147483647, got '" + excerpt(text, 40) + "'");
   return s;
 }
 

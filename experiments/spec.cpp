@@ -1,12 +1,16 @@
 #include "experiments/spec.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/escape.hpp"
+#include "core/input.hpp"
 #include "core/random.hpp"
 
 namespace foresight::experiments {
@@ -76,51 +80,8 @@ const std::vector<std::string>& table_metrics() {
 }
 
 json read_json_file(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, std::string("cannot read: ") + std::strerror(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(file, "cannot read");
-  const std::string text = ss.str();
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    // e.byte is the 1-based offset of the offending character.
-    size_t byte = e.byte == 0 ? 0 : e.byte - 1;
-    if (byte > text.size()) byte = text.size();
-    int line = 1, col = 1;
-    for (size_t i = 0; i < byte; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    std::string what = e.what();
-    // nlohmann: "[json.exception.parse_error.101] parse error at line 1, column 2: syntax error ..."
-    if (auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
-    else if (auto q = what.find(": "); q != std::string::npos) what = what.substr(q + 2);
-    throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(col),
-                     "malformed JSON: " + what);
-  } catch (const json::exception& e) {
-    // A number too large for a double: "number overflow parsing '1e400'".
-    std::string what = e.what();
-    if (auto q = what.find("] "); q != std::string::npos) what = what.substr(q + 2);
-    std::string where = file;
-    if (auto a = what.find('\''), b = what.rfind('\''); a != std::string::npos && b > a) {
-      const auto at = text.find(what.substr(a + 1, b - a - 1));
-      if (at != std::string::npos) {
-        int line = 1, col = 1;
-        for (size_t i = 0; i < at; ++i) {
-          if (text[i] == '\n') ++line, col = 1;
-          else ++col;
-        }
-        where += ":" + std::to_string(line) + ":" + std::to_string(col);
-      }
-    }
-    throw InputError(where, "malformed JSON: " + what);
-  }
+  // A regular file of at most 16 MiB, nested at most 64 deep, no key twice (core/input.hpp).
+  return parse_json_strict(read_input_file(file, kMaxJsonFileBytes), file);
 }
 
 namespace {
@@ -135,6 +96,22 @@ void set_pointer(json& doc, const std::string& ptr, const json& value) {
   for (json::json_pointer q = parent; !q.empty(); q = q.parent_pointer()) chain.push_back(q);
   for (auto it = chain.rbegin(); it != chain.rend(); ++it)
     if (doc.contains(*it) && doc[*it].is_string()) doc[*it] = json{{"type", doc[*it]}};
+  // An array index may name an element or the end ("-" or the size), never
+  // beyond: nlohmann would fill the gap with nulls (/methods/100000000 took 6.5 GB).
+  std::vector<std::string> tokens;
+  for (json::json_pointer q = p; !q.empty(); q = q.parent_pointer()) tokens.insert(tokens.begin(), q.back());
+  json::json_pointer at;
+  for (const std::string& token : tokens) {
+    if (doc.contains(at) && doc[at].is_array() && token != "-") {
+      const size_t size = doc[at].size();
+      if (token.empty() || token.size() > 9 || token.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoul(token) > size)
+        throw json::out_of_range::create(401, "index " + token + " is beyond the end of " +
+                                                  (at.empty() ? std::string("/") : at.to_string()) + " (" +
+                                                  std::to_string(size) + " entries)", static_cast<const json*>(nullptr));
+    }
+    at /= token;
+  }
   doc[p] = value;
 }
 
@@ -144,6 +121,19 @@ std::string last_token(const std::string& ptr) {
 }
 
 std::string value_text(const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
+
+// A label must be printable (no control character: a NUL cut "A\u0000x" to "A"
+// in the database) and valid UTF-8, and differ from `others` once white space is collapsed.
+void check_label(const std::string& label, const std::vector<std::string>& others, const Location& at) {
+  const std::string shown = json(label).dump(-1, ' ', false, json::error_handler_t::replace);
+  if (const std::string why = label_problem(label); !why.empty()) input_error(at, "the label " + shown + " " + why);
+  for (const auto& o : others)
+    if (normalised_label(o) == normalised_label(label))
+      input_error(at, o == label ? "label " + shown + " is used twice"
+                                 : "label " + shown + " is the same as " +
+                                       json(o).dump(-1, ' ', false, json::error_handler_t::replace) +
+                                       " once white space is collapsed");
+}
 
 // One axis of the expansion: a list of (pointer -> value) assignments with labels.
 struct Axis {
@@ -196,6 +186,7 @@ Axis zip_axis(const json& zip, const Location& at) {
       if (it.key() == "label") {
         if (!(*it)[i].is_string()) input_error(at.child("label").child(i), "expected a string");
         label = (*it)[i].get<std::string>();
+        if (!label.empty()) check_label(label, axis.labels, at.child("label").child(i));
         continue;
       }
       a[it.key()] = (*it)[i];
@@ -251,8 +242,7 @@ Axis variants_axis(const json& variants, const Location& at) {
     if (!e["label"].is_string() || e["label"].get<std::string>().empty())
       input_error(here.child("label"), "expected a non-empty string");
     const std::string label = e["label"].get<std::string>();
-    if (std::find(axis.labels.begin(), axis.labels.end(), label) != axis.labels.end())
-      input_error(here.child("label"), "label \"" + label + "\" is used twice");
+    check_label(label, axis.labels, here.child("label"));
     const json set = e.value("set", json::object());
     if (!set.is_object()) input_error(here.child("set"), "expected an object of /json/pointer: value");
     for (auto it = set.begin(); it != set.end(); ++it) {
@@ -356,16 +346,27 @@ void apply_set(json& doc, const std::string& set) {
   if (set.empty() || set[0] != '/' || eq == std::string::npos)
     throw InputError("--set " + set, "expected /json/pointer=value");
   const std::string ptr = set.substr(0, eq), text = set.substr(eq + 1);
+  const std::string shown = "--set " + excerpt(set, 80);
+  if (set.size() > kMaxSetBytes)
+    throw InputError(shown, "longer than " + std::to_string(kMaxSetBytes) + " bytes");
+  if (valid_utf8(text) != text) throw InputError(shown, "the value is not valid UTF-8");
   json value;
   try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
+    value = parse_json_strict(text, "value");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (what.find("malformed JSON: syntax error") == std::string::npos)  // 1e400, too deep, a key twice
+      throw InputError(shown, what.find("number overflow") != std::string::npos
+                                  ? std::string("the number is out of range (number overflow)")
+                                  : what);
     value = text;  // a bare word is a string
   }
   try {
     set_pointer(doc, ptr, value);
   } catch (const json::exception& e) {
-    throw InputError("--set " + set, std::string("cannot set ") + ptr + ": " + e.what());
+    std::string what = e.what();
+    if (auto q = what.find("] "); q != std::string::npos) what = what.substr(q + 2);
+    throw InputError(shown, "cannot set " + excerpt(ptr, 80) + ": " + what);
   }
 }
 
@@ -466,6 +467,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   const std::string portable_name = std::filesystem::path(file).filename().string();
   std::string digest_configs;  // the configurations with portable paths, for the digest
   std::vector<size_t> idx(axes.size(), 0);
+  json first_doc;  // the first configuration's document, for check_overridden below
   for (int ci = 0;; ++ci) {
     ConfigSpec cfg;
     cfg.index = ci;
@@ -536,9 +538,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
         MethodSpec ms;
         ms.label = rm["label"].get<std::string>();
         if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
-        for (const auto& other : cfg.methods)
-          if (other.label == ms.label)
-            input_error(mloc.child(m).child("label"), "label \"" + ms.label + "\" is used twice");
+        std::vector<std::string> earlier;
+        for (const auto& other : cfg.methods) earlier.push_back(other.label);
+        check_label(ms.label, earlier, mloc.child(m).child("label"));
         ms.estimator = rm["estimator"];
         ms.risk = rm["risk"];
         ms.planner = rm["planner"];
@@ -580,6 +582,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       }
       throw;
     }
+    if (ci == 0) first_doc = cdoc;
     spec.configs.push_back(std::move(cfg));
 
     // Next index, last axis fastest; done when every axis wrapped.
@@ -592,6 +595,19 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       idx[a] = 0;
     }
     if (!more) break;
+  }
+  // A value of the file that every configuration overrides is still checked
+  // (type and range): the first configuration with that one value put back.
+  std::set<std::string> overridden;
+  for (const auto& a : axes)
+    for (const auto& asg : a.assignments)
+      for (auto it = asg.begin(); it != asg.end(); ++it) overridden.insert(it.key());
+  for (const auto& ptr : overridden) {
+    const json::json_pointer p(ptr);
+    if (!base.contains(p)) continue;
+    json probe = first_doc;
+    set_pointer(probe, ptr, base[p]);
+    (void)load_experiment(file, std::move(probe), Overrides{}, plugins);
   }
   if (spec.name.empty()) {
     auto slash = file.find_last_of('/');
@@ -676,6 +692,17 @@ std::string config_digest(std::uint64_t seed, int trials, const json& resolved_c
   return hex;
 }
 
+std::string particle_budget_problem(long long particles, long long tracks, const char* what) {
+  const double bytes = static_cast<double>(particles) * static_cast<double>(tracks) * kParticleBytes;
+  if (bytes <= kFilterMemoryBudgetBytes) return "";
+  char b[200];
+  std::snprintf(b, sizeof b,
+                "a particle filter of %lld particles x %lld %s needs about %.0f MB of filter state, "
+                "more than the memory budget of %.0f MB",
+                particles, tracks, what, bytes / (1 << 20), kFilterMemoryBudgetBytes / (1 << 20));
+  return b;
+}
+
 void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
   const Location root{spec.file, ""};
   for (const auto& cfg : spec.configs) {
@@ -709,6 +736,10 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
                         " layers is too large: at most " + std::to_string(kMaxRiskMapCells) +
                         " (a smaller map or a shorter horizon)" + in_cfg);
       auto planner = plugins.planners.make(ms.planner);
+      if (ms.estimator.is_object() && ms.estimator.value("type", "") == "pf" && ms.estimator.contains("particles"))
+        if (const std::string why = particle_budget_problem(ms.estimator["particles"].get<long long>(), obstacles, "obstacles");
+            !why.empty())
+          input_error(at.child("estimator").child("particles"), why + in_cfg);
       auto estimator = plugins.estimators.make(ms.estimator);
       if (!estimator->capabilities().position_measurements)
         input_error(at.child("estimator").child("measurement"),

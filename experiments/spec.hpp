@@ -117,7 +117,17 @@ std::vector<std::string> find_problems(const std::string& file, const Overrides&
 inline constexpr long long kMaxForecastEntries = 1ll << 23;
 /// Configurations a sweep may expand to (each is resolved and checked).
 inline constexpr long long kMaxConfigurations = 10000;
+/// Longest `--set /pointer=value` accepted, bytes.
+inline constexpr size_t kMaxSetBytes = 65536;
 inline constexpr long long kMaxRiskMapCells = 1ll << 28;
+/// Memory budget of the filters' state in one trial (or one `track`): a
+/// particle filter holds particles x tracked obstacles (or ids) particles of
+/// about kParticleBytes each (4 doubles of state, a weight, the resampling
+/// copy; measured: 53 bytes per particle with 200 000 ids of the default 1000).
+inline constexpr double kFilterMemoryBudgetBytes = 2.0 * (1ll << 30);
+inline constexpr double kParticleBytes = 64;
+/// The message when `particles` x `tracks` exceeds the budget, else "".
+std::string particle_budget_problem(long long particles, long long tracks, const char* what);
 
 /// Builds every plugin of every configuration once, checks that each method's
 /// planner can use its risk model and fits the memory bounds above, and

@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "core/escape.hpp"
 #include "core/random.hpp"
 #include "experiments/recorder.hpp"
 
@@ -264,17 +265,17 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
     md += "## " + tab.title + "\n\n| configuration |";
     std::string sep = "|---|";
     for (const auto& m : spec.methods) {
-      md += " " + m + " |";
+      md += " " + markdown_cell(m) + " |";
       sep += "---|";
       if (tab.paper.contains(m)) {
-        md += " " + m + " (paper) |";
+        md += " " + markdown_cell(m) + " (paper) |";
         sep += "---|";
       }
     }
     md += "\n" + sep + "\n";
     for (size_t c = 0; c < tab.configs.size(); ++c) {
       const int ci = tab.configs[c];
-      md += "| " + spec.configs[static_cast<size_t>(ci)].label + " |";
+      md += "| " + markdown_cell(spec.configs[static_cast<size_t>(ci)].label) + " |";
       for (const auto& m : spec.methods) {
         const json* g = find_group(s, ci, m);
         md += " " + (g ? metric_cell(*g, tab.metric) : std::string("–")) + " |";
@@ -336,7 +337,7 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       std::string fails;
       for (auto it = (*g)["failures"].begin(); it != (*g)["failures"].end(); ++it)
         fails += (fails.empty() ? "" : ", ") + it.key() + " " + std::to_string(it.value().get<long long>());
-      md += "| " + m + " | " + std::to_string((*g)["trials"].get<long long>()) + " | " +
+      md += "| " + markdown_cell(m) + " | " + std::to_string((*g)["trials"].get<long long>()) + " | " +
             metric_cell(*g, "failure_rate") + mark("failure", m) + " | " + (fails.empty() ? "–" : fails) +
             " | " + with_ci(*g, "path_length_mean", 1) + mark("path_length", m) + " | " +
             with_ci(*g, "planning_time_ms_mean", 3) + mark("planning_time_ms", m) + " | " +

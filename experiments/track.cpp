@@ -8,11 +8,14 @@
 #include <map>
 #include <memory>
 #include <ostream>
+#include <set>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "core/random.hpp"
 #include "estimators/filter.hpp"
+#include "experiments/spec.hpp"
 
 namespace foresight::experiments {
 
@@ -47,6 +50,10 @@ double number(const std::string& file, int line, const std::string& column, cons
 }
 
 constexpr double kMaxMagnitude = 1e9;  // of a time or a measurement
+constexpr size_t kMaxIds = 1000000;     // distinct ids in one file
+constexpr size_t kMaxIdBytes = 256;
+constexpr int kMaxPredict = 10000;      // predicted positions per row
+constexpr double kMaxDt = 1e6;          // prediction step, s
 
 std::string fmt(double v) {
   char buf[32];
@@ -57,8 +64,8 @@ std::string fmt(double v) {
 }  // namespace
 
 MeasurementFile read_measurements(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, "cannot read the measurement file");
+  // A regular file of at most 256 MiB (a FIFO once hung here), rows of at most 4 KiB.
+  std::istringstream in(read_input_file(file, kMaxCsvFileBytes, "measurement file"));
   MeasurementFile mf;
   std::string line;
   int n = 0;
@@ -67,6 +74,11 @@ MeasurementFile read_measurements(const std::string& file) {
   std::map<std::string, std::pair<double, int>> last_of;  // id -> time and line of its last row
   while (std::getline(in, line)) {
     ++n;
+    if (line.size() > kMaxCsvLineBytes)
+      throw InputError(file + ":" + std::to_string(n), "a row of " + std::to_string(line.size()) +
+                                                          " bytes, more than the limit of " +
+                                                          std::to_string(kMaxCsvLineBytes));
+    if (n == 1 && line.rfind("\xef\xbb\xbf", 0) == 0) line.erase(0, 3);  // a UTF-8 byte order mark
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     const auto cells = split(t);
@@ -109,6 +121,8 @@ MeasurementFile read_measurements(const std::string& file) {
       throw InputError(where, "column 't': " + fmt(r.t) + " is out of range [-1e9, 1e9]");
     r.id = cells[size_t(cid)];
     if (r.id.empty()) throw InputError(where, "column 'id' is empty");
+    if (r.id.size() > kMaxIdBytes)
+      throw InputError(where, "column 'id': longer than " + std::to_string(kMaxIdBytes) + " bytes");
     r.z = Vec2(number(file, n, mf.range_bearing ? "range" : "x", cells[size_t(ca)]),
                number(file, n, mf.range_bearing ? "bearing" : "y", cells[size_t(cb)]));
     for (int k = 0; k < 2; ++k)  // nan and inf are dropouts, rejected by the filter
@@ -124,6 +138,8 @@ MeasurementFile read_measurements(const std::string& file) {
       throw InputError(where, "id '" + r.id + "' has a second row at t = " + fmt(r.t) + " (line " +
                                   std::to_string(prev->second.second) + ")");
     prev->second = {r.t, r.line};
+    if (first && last_of.size() > kMaxIds)
+      throw InputError(where, "more than " + std::to_string(kMaxIds) + " ids");
     mf.rows.push_back(std::move(r));
   }
   if (ct < 0) throw InputError(file + ":" + std::to_string(std::max(n, 1)), "no header line");
@@ -132,7 +148,11 @@ MeasurementFile read_measurements(const std::string& file) {
 
 void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out, std::ostream& log) {
   if (o.predict < 0) throw InputError("--predict", "expected K >= 0");
-  if (o.dt < 0.0 || !std::isfinite(o.dt)) throw InputError("--dt", "expected a positive time step");
+  if (o.predict > kMaxPredict)
+    throw InputError("--predict", "expected K <= " + std::to_string(kMaxPredict) + ", got " + std::to_string(o.predict));
+  // Beyond 1e6 s the predicted positions overflow to inf (--dt 1e308 printed inf).
+  if (o.dt < 0.0 || !std::isfinite(o.dt) || o.dt > kMaxDt)
+    throw InputError("--dt", "expected a time step in [0, 1e6] s, got " + fmt(o.dt));
   const MeasurementFile mf = read_measurements(o.measurements);
   if (mf.range_bearing && !o.has_sensor)
     throw InputError(o.measurements + ":" + std::to_string(mf.header_line),
@@ -166,6 +186,13 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
   estimators::FilterContext ctx;
   (void)estimators::make_filter(type, params, ctx);  // refuses cv_bounce before any output
 
+  if (type == "pf") {
+    std::set<std::string> ids;
+    for (const auto& r : mf.rows) ids.insert(r.id);
+    const std::string why =
+        particle_budget_problem(resolved.at("particles").get<long long>(), static_cast<long long>(ids.size()), "ids");
+    if (!why.empty()) throw InputError(o.measurements, why);
+  }
   struct Track {
     std::unique_ptr<estimators::Filter> f;
     double last_t = 0.0;

@@ -15,6 +15,7 @@
 #include <string_view>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "core/params.hpp"
 
 namespace fs = std::filesystem;
@@ -25,14 +26,9 @@ namespace {
 
 constexpr int kMaxSide = 65536;
 
-std::string read_bytes(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, std::string("cannot read: ") + std::strerror(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(file, "cannot read");
-  return ss.str();
-}
+// A regular file of at most kMaxMapFileBytes (core/input.hpp): a FIFO,
+// device or directory is refused before reading, a sparse 4 GB file too.
+std::string read_bytes(const std::string& file) { return read_input_file(file, kMaxMapFileBytes); }
 
 std::string at_line(const std::string& file, int line) { return file + ":" + std::to_string(line); }
 std::string at_col(const std::string& file, int line, int col) {
@@ -122,13 +118,13 @@ Grid parse_movingai_map(const std::string& text, const std::string& file, Connec
       if (!parse_int(f[1], v) || v < 1 || v > kMaxSide)
         throw InputError(at_line(file, ln), "expected " + std::string(f[0]) + " in [1, " +
                                                 std::to_string(kMaxSide) + "], got '" +
-                                                std::string(f[1]) + "'");
+                                                excerpt(f[1], 40) + "'");
       (f[0] == "height" ? height : width) = v;
       continue;
     }
     throw InputError(at_line(file, ln),
                      "expected a header line 'type octile', 'height H', 'width W' or 'map', got '" +
-                         std::string(l.substr(0, 40)) + "'");
+                         excerpt(l, 40) + "'");
   }
   const int map_line = lines.line();
   if (!type)
@@ -214,7 +210,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
     for (size_t k = 0; k < 7; ++k)
       if (!parse_int(f[at[k]], *ints[k]) || *ints[k] < 0)
         throw InputError(at_line(file, ln), std::string("expected a non-negative integer ") +
-                                                names[k] + ", got '" + std::string(f[at[k]]) + "'");
+                                                names[k] + ", got '" + excerpt(f[at[k]], 40) + "'");
     if (q.width < 1 || q.height < 1 || q.width > kMaxSide || q.height > kMaxSide)
       throw InputError(at_line(file, ln), "map size " + std::to_string(q.width) + "x" +
                                               std::to_string(q.height) + " is out of range");
@@ -256,7 +252,12 @@ Scenario read_scenario(const std::string& file) { return parse_scenario(read_byt
 std::string find_scenario_map(const std::string& scen_file, const std::string& map_field) {
   const fs::path scen(scen_file);
   const fs::path dir = scen.parent_path();
-  std::vector<fs::path> candidates = {dir / map_field, dir / fs::path(map_field).filename()};
+  // The map field may name a file in the scenario's folder or below it, never
+  // one outside (an absolute path or "..": the scenario would read any file).
+  const fs::path field = fs::path(map_field).lexically_normal();
+  std::vector<fs::path> candidates;
+  if (!field.is_absolute() && !field.empty() && *field.begin() != "..") candidates.push_back(dir / field);
+  candidates.push_back(dir / fs::path(map_field).filename());
   if (scen.extension() == ".scen") candidates.push_back(dir / scen.stem());
   std::string tried;
   std::error_code ec;
@@ -265,7 +266,7 @@ std::string find_scenario_map(const std::string& scen_file, const std::string& m
     tried += (tried.empty() ? "" : ", ") + c.string();
   }
   throw InputError(
-      scen_file, "cannot find the map '" + map_field + "' (tried " + tried + "); pass --map FILE");
+      scen_file, "cannot find the map '" + excerpt(map_field, 80) + "' (tried " + tried + "); pass --map FILE");
 }
 
 // ---------------------------------------------------------------- images
@@ -504,8 +505,10 @@ RosMap read_ros_map(const std::string& yaml_file, Uncertain uncertain, Connectiv
       fs::path(image).is_absolute() ? fs::path(image) : fs::path(yaml_file).parent_path() / image;
   m.image = img_path.lexically_normal().string();
   std::error_code ec;
-  if (!fs::is_regular_file(m.image, ec))
+  if (!fs::exists(m.image, ec))
     throw InputError(yaml_where(yaml_file, image_mark), "image '" + m.image + "' not found");
+  if (const std::string kind = special_file_kind(fs::canonical(m.image, ec).string()); !kind.empty())
+    throw InputError(yaml_where(yaml_file, image_mark), "image '" + m.image + "' is " + kind + ", not a regular file");
   const GrayImage img = read_image(m.image);
 
   m.grid = Grid(img.width, img.height, conn);

@@ -49,7 +49,7 @@ const std::vector<BadCase> kCases = {
     {"empty_sweep", "run BAD/empty_sweep.json", "empty_sweep.json: /sweep/~1world~1width: expected a non-empty list"},
     {"bad_variant", "run BAD/bad_variant.json",
      "bad_variant.json: /variants/1/set/~1methods~11~1risk~1horizn: unknown key 'horizn' (did you mean 'horizon'?)"},
-    {"bad_shard", "run TINY --shard 4/3", "--shard: expected K/N with 1 <= K <= N, got '4/3'"},
+    {"bad_shard", "run TINY --shard 4/3", "--shard: expected K/N with 1 <= K <= N <= 2147483647, got '4/3'"},
     {"resume_and_force", "run TINY --resume --force", "--resume: --force and --resume exclude each other"},
     {"bad_record", "run TINY --record -1", "--record: expected a number of trials >= 0"},
     {"unknown_profile", "run TINY --profile cj", "tiny.json: /profiles: no profile 'cj'"},

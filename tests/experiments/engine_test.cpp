@@ -360,7 +360,7 @@ TEST(Shards, BadShardIsAnInputError) {
   for (const char* bad : {"0/3", "4/3", "a/b", "3", "1/0", "1/3x"}) {
     const auto r = run_cli("run '" + kTiny + "' --out " + q(dir / "out") + " --shard " + bad, dir);
     EXPECT_EQ(r.status, 2) << bad;
-    EXPECT_THAT(r.err, HasSubstr("--shard: expected K/N with 1 <= K <= N, got '" + std::string(bad) + "'"));
+    EXPECT_THAT(r.err, HasSubstr("--shard: expected K/N with 1 <= K <= N <= 2147483647, got '" + std::string(bad) + "'"));
     EXPECT_EQ(count_lines(r.err), 1);
     EXPECT_FALSE(fs::exists(dir / "out"));
   }

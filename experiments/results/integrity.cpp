@@ -1,0 +1,165 @@
+#include "experiments/results/integrity.hpp"
+
+#include <cerrno>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <sqlite3.h>
+
+#include "core/error.hpp"
+#include "core/input.hpp"
+
+namespace foresight::experiments {
+
+namespace {
+
+struct Conn {
+  sqlite3* db = nullptr;
+  ~Conn() { sqlite3_close(db); }
+};
+struct Query {
+  sqlite3_stmt* st = nullptr;
+  ~Query() { sqlite3_finalize(st); }
+};
+
+void open_read_only(Conn& c, const std::string& path) {
+  const int rc = sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr);
+  if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "cannot open the results database");
+}
+
+std::string text(sqlite3_stmt* st, int c) {
+  const unsigned char* t = sqlite3_column_text(st, c);
+  return t ? reinterpret_cast<const char*>(t) : "";
+}
+
+std::string key_text(sqlite3_stmt* st) {
+  return "(config " + text(st, 0) + ", trial " + text(st, 1) + ", method " + text(st, 2) + ")";
+}
+
+bool has_table(sqlite3* db, const char* name) {
+  Query q;
+  if (sqlite3_prepare_v2(db, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", -1, &q.st, nullptr) !=
+      SQLITE_OK)
+    return false;
+  sqlite3_bind_text(q.st, 1, name, -1, SQLITE_STATIC);
+  return sqlite3_step(q.st) == SQLITE_ROW;
+}
+
+}  // namespace
+
+void sqlite_failure(sqlite3* db, int rc, const std::string& path, const std::string& what) {
+  const int primary = rc & 0xff;
+  const std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  const int err = db ? sqlite3_system_errno(db) : 0;
+  if (primary == SQLITE_FULL || err == ENOSPC || err == EFBIG || err == EDQUOT)
+    throw InputError(path, what + ": " + write_error_text(err == 0 ? ENOSPC : err));
+  if (primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB)
+    throw InputError(path, "damaged: " + msg + " (" + what + ")");
+  if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED)
+    throw InputError(path, "locked by another process (" + what + ")");
+  if (primary == SQLITE_CANTOPEN || primary == SQLITE_PERM || primary == SQLITE_READONLY || primary == SQLITE_IOERR)
+    throw InputError(path, what + ": " + msg);
+  throw std::runtime_error(path + ": " + what + ": sqlite: " + msg);
+}
+
+bool is_empty_database(const std::string& path) {
+  Conn c;
+  if (sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return false;
+  Query q;
+  if (sqlite3_prepare_v2(c.db, "SELECT COUNT(*) FROM sqlite_master", -1, &q.st, nullptr) != SQLITE_OK) return false;
+  return sqlite3_step(q.st) == SQLITE_ROW && sqlite3_column_int64(q.st, 0) == 0;
+}
+
+long long count_result_rows(const std::string& path) {
+  Conn c;
+  if (sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return 0;
+  long long n = 0;
+  for (const char* t : {"trials", "tracking_runs", "pedestrian_scores"}) {
+    if (!has_table(c.db, t)) continue;
+    Query q;
+    if (sqlite3_prepare_v2(c.db, (std::string("SELECT COUNT(*) FROM ") + t).c_str(), -1, &q.st, nullptr) == SQLITE_OK &&
+        sqlite3_step(q.st) == SQLITE_ROW)
+      n += sqlite3_column_int64(q.st, 0);
+  }
+  return n;
+}
+
+void check_integrity(const std::string& path) {
+  Conn c;
+  open_read_only(c, path);
+  {
+    Query q;
+    int rc = sqlite3_prepare_v2(c.db, "PRAGMA quick_check(5)", -1, &q.st, nullptr);
+    if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "quick_check");
+    std::string problems;
+    while ((rc = sqlite3_step(q.st)) == SQLITE_ROW) {
+      const std::string line = text(q.st, 0);
+      if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+    }
+    if (rc != SQLITE_DONE) sqlite_failure(c.db, rc, path, "quick_check");
+    if (!problems.empty()) throw InputError(path, "damaged: " + excerpt(problems, 200));
+  }
+  for (const char* t : {"experiment", "configs", "methods", "trials"})
+    if (!has_table(c.db, t)) {
+      if (std::string(t) == "experiment") return;  // not a results database: read_recorded_run says so
+      throw InputError(path, std::string("damaged: the ") + t + " table is missing");
+    }
+  auto one = [&](const char* sql) {
+    Query q;
+    const int rc = sqlite3_prepare_v2(c.db, sql, -1, &q.st, nullptr);
+    if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "reading the tables");
+    const int s = sqlite3_step(q.st);
+    if (s != SQLITE_ROW && s != SQLITE_DONE) sqlite_failure(c.db, s, path, "reading the tables");
+    std::vector<std::string> row;
+    if (s == SQLITE_ROW)
+      for (int k = 0; k < sqlite3_column_count(q.st); ++k) row.push_back(text(q.st, k));
+    return row;
+  };
+  const auto dup = one("SELECT config, trial, method FROM trials GROUP BY config, trial, method HAVING COUNT(*) > 1 LIMIT 1");
+  if (!dup.empty())
+    throw InputError(path, "damaged: the trials table holds (config " + dup[0] + ", trial " + dup[1] + ", method " +
+                               dup[2] + ") twice");
+  const auto cfg = one("SELECT COUNT(*), COUNT(DISTINCT config), IFNULL(MIN(config), 0), IFNULL(MAX(config), -1) FROM configs");
+  const auto met = one("SELECT COUNT(*), COUNT(DISTINCT method), IFNULL(MIN(method), 0), IFNULL(MAX(method), -1) FROM methods");
+  if (cfg[0] != cfg[1] || cfg[2] != "0" || std::stoll(cfg[3]) + 1 != std::stoll(cfg[0]))
+    throw InputError(path, "damaged: the configs table is not numbered 0 .. n-1 (" + cfg[0] + " rows)");
+  if (met[0] != met[1] || met[2] != "0" || std::stoll(met[3]) + 1 != std::stoll(met[0]))
+    throw InputError(path, "damaged: the methods table is not numbered 0 .. n-1 (" + met[0] + " rows)");
+  const auto exp = one("SELECT COUNT(*), IFNULL(MAX(trials), 0) FROM experiment");
+  if (exp[0] != "1") throw InputError(path, "damaged: the experiment table holds " + exp[0] + " rows, not 1");
+  Query q;
+  int rc = sqlite3_prepare_v2(c.db,
+                              "SELECT config, trial, method FROM trials WHERE typeof(config) != 'integer' OR "
+                              "typeof(trial) != 'integer' OR typeof(method) != 'integer' OR config < 0 OR config >= ? "
+                              "OR trial < 0 OR trial >= ? OR method < 0 OR method >= ? LIMIT 1",
+                              -1, &q.st, nullptr);
+  if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "reading the trials");
+  sqlite3_bind_int64(q.st, 1, std::stoll(cfg[0]));
+  sqlite3_bind_int64(q.st, 2, std::stoll(exp[1]));
+  sqlite3_bind_int64(q.st, 3, std::stoll(met[0]));
+  rc = sqlite3_step(q.st);
+  if (rc == SQLITE_ROW) throw InputError(path, "damaged: a row outside the experiment's plan " + key_text(q.st));
+  if (rc != SQLITE_DONE) sqlite_failure(c.db, rc, path, "reading the trials");
+}
+
+void check_versions(const std::string& path) {
+  Conn c;
+  open_read_only(c, path);
+  int schema = 1, seeding = 1;
+  Query q;
+  if (sqlite3_prepare_v2(c.db, "SELECT schema_version, seeding_version FROM experiment WHERE id = 1", -1, &q.st,
+                         nullptr) == SQLITE_OK &&
+      sqlite3_step(q.st) == SQLITE_ROW) {
+    schema = sqlite3_column_int(q.st, 0);
+    seeding = sqlite3_column_int(q.st, 1);
+  }
+  if (schema != kSchemaVersion)
+    throw InputError(path, "made under schema version " + std::to_string(schema) + ", this foresight uses " +
+                               std::to_string(kSchemaVersion) + ": run the experiment again (--force)");
+  if (seeding != kSeedingVersion)
+    throw InputError(path, "made under seeding scheme " + std::to_string(seeding) + ", this foresight uses " +
+                               std::to_string(kSeedingVersion) + ": its trials are other worlds; run again (--force)");
+}
+
+}  // namespace foresight::experiments
