@@ -1,4 +1,4 @@
-// The filters and models (estimators/filters.hpp, models.hpp, filter.hpp):
+// The filters and models (estimators/kf.hpp ... pf.hpp, models.hpp, filter.hpp):
 // known answers, agreement between filters on linear models, Jacobians
 // against finite differences, the unscented transform on linear maps,
 // seeded statistics (particle convergence, KF consistency), angle wrapping,

@@ -1,4 +1,4 @@
-// The UKF (estimators/filters.hpp) on the paper's bounded-CV model: agreement with a textbook Kalman filter on
+// The UKF (estimators/ukf.hpp) on the paper's bounded-CV model: agreement with a textbook Kalman filter on
 // the linear model, the linear shortcut against the full unscented
 // transform, the border reflection, covariance repair and the bank's
 // bookkeeping.

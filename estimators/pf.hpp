@@ -1,0 +1,175 @@
+// The bootstrap particle filter (N. J. Gordon, D. J. Salmond & A. F. M.
+// Smith, "Novel approach to nonlinear/non-Gaussian Bayesian state
+// estimation", IEE Proc. F 140(2), 1993).
+//
+// N particles x_i with weights w_i:
+//   predict  x_i <- f(x_i) + L e_i,  e_i ~ N(0, I),  L L^T = Q (its
+//            symmetric square root, so a singular Q works)
+//   update   w_i <- w_i exp(-1/2 r_i^T R^-1 r_i),  r_i = r(z, h(x_i)), normalised
+//   resample systematic (G. Kitagawa, "Monte Carlo filter and smoother for
+//            non-Gaussian nonlinear state space models", JCGS 5(1), 1996)
+//            when the effective sample size 1 / sum w_i^2 < resample_threshold N
+//   gaussian mean sum w_i x_i, covariance sum w_i (x_i - m)(x_i - m)^T
+// All draws come from the filter's own seeded Boost generator; forecasts
+// from a second stream restarted per forecast (begin_forecast).
+// A likelihood that underflows for every particle resets the weights to
+// uniform (a fault). A measurement outside the 1 - 1e-6 gate of every
+// particle means the cloud lost the target (after a long gap in time, or a
+// manoeuvre the model cannot follow): the cloud restarts from that
+// measurement, as at track start (a fault). Without it a bootstrap filter
+// whose cloud was spread over hundreds of cells by a gap keeps one
+// particle's velocity.
+//
+// Parameters: particles N (1000; 100 is a cheap bank), resample_threshold
+// in [0, 1] (0.5), and the models' and v0.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include <boost/random/normal_distribution.hpp>
+#include <boost/random/uniform_01.hpp>
+
+#include "core/random.hpp"
+#include "estimators/filter_common.hpp"
+
+namespace foresight::estimators {
+
+template <int N>
+struct ParticleSet {
+  Eigen::Matrix<double, N, Eigen::Dynamic> X;  // one particle per column
+  Eigen::VectorXd w;                           // normalised weights
+};
+
+template <class M, class Z>
+class Pf {
+ public:
+  static constexpr int N = M::kDim;
+  using Belief = ParticleSet<N>;
+  /// Squared Mahalanobis distance of the measurement from the nearest
+  /// particle beyond which the cloud has lost the target: chi-square, 2 dof,
+  /// 1 - 1e-6 (-2 ln 1e-6).
+  static constexpr double kLostGate = 27.631021115928547;
+
+  Pf(M m, Z z, const FilterSettings& s) : m_(m), z_(z), s_(s), rng_(make_rng(s.seed)) {
+    const int n = std::max(s.particles, 1);
+    q_.resize(n);
+    scratch_.resize(N, n);
+    Rinv_ = z_.R().inverse();
+  }
+  int particles() const { return static_cast<int>(q_.size()); }
+
+  Belief init(const Vec2d& z) const {
+    const Gaussian<N> g = initial_belief<M>(z_, z, s_);
+    const MatN<N> L = sqrt_psd(g.P);
+    Belief b;
+    const int n = particles();
+    b.X.resize(N, n);
+    b.w.setConstant(n, 1.0 / n);
+    for (int i = 0; i < n; ++i) b.X.col(i) = g.x + L * normal_vector(rng_);
+    return b;
+  }
+
+  Outcome predict(Belief& b, double dt) const { return propagate(b, dt, rng_); }
+
+  /// Forecast steps draw from their own stream, restarted at `key` by
+  /// begin_forecast, so a forecast neither changes the filter's stream nor
+  /// differs between two calls on the same belief.
+  void begin_forecast(std::uint64_t key) const { frng_.seed(splitmix64(s_.seed ^ splitmix64(key))); }
+  Outcome forecast_predict(Belief& b, double dt) const { return propagate(b, dt, frng_); }
+
+  Outcome update(Belief& b, const Vec2d& z) const {
+    if (!z_.valid(z)) return Outcome::rejected;
+    const int n = static_cast<int>(b.X.cols());
+    double qmin = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) {
+      const Vec2d r = z_.residual(z, z_.template h<N>(VecN<N>(b.X.col(i))));
+      q_(i) = r.dot(Rinv_ * r);
+      qmin = std::min(qmin, q_(i));
+    }
+    if (!(qmin <= kLostGate)) {  // no particle near the measurement: the cloud lost the target
+      b = init(z);
+      return Outcome::repaired;
+    }
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += (b.w(i) *= std::exp(-0.5 * (q_(i) - qmin)));
+    Outcome o = Outcome::ok;
+    if (!(sum > 0.0) || !std::isfinite(sum)) {
+      b.w.setConstant(n, 1.0 / n);
+      o = Outcome::repaired;
+    } else {
+      b.w /= sum;
+    }
+    if (1.0 / b.w.squaredNorm() < s_.resample_threshold * n) resample(b);
+    return o;
+  }
+
+  Gaussian<N> gaussian(const Belief& b) const {
+    Gaussian<N> g;
+    g.x = b.X * b.w;
+    g.P.setZero();
+    for (int i = 0; i < b.X.cols(); ++i) {
+      const VecN<N> d = b.X.col(i) - g.x;
+      g.P.noalias() += b.w(i) * d * d.transpose();
+    }
+    symmetrise<N>(g.P);
+    return g;
+  }
+
+ private:
+  Outcome propagate(Belief& b, double dt, Rng& rng) const {
+    if (dt != dt_) {
+      dt_ = dt;
+      Lq_ = sqrt_psd(m_.Q(dt));
+    }
+    for (int i = 0; i < b.X.cols(); ++i) {
+      VecN<N> x = b.X.col(i);
+      m_.f(x, dt);
+      b.X.col(i) = x + Lq_ * normal_vector(rng);
+    }
+    return Outcome::ok;
+  }
+  VecN<N> normal_vector(Rng& rng) const {
+    VecN<N> v;
+    for (int k = 0; k < N; ++k) v(k) = normal_(rng);
+    return v;
+  }
+  // A symmetric square root V sqrt(max(l, 0)) V^T: works for a singular Q.
+  static MatN<N> sqrt_psd(const MatN<N>& P) {
+    Eigen::SelfAdjointEigenSolver<MatN<N>> es(P);
+    return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
+           es.eigenvectors().transpose();
+  }
+  // Systematic resampling: one uniform offset, N evenly spaced pointers.
+  void resample(Belief& b) const {
+    const int n = static_cast<int>(b.X.cols());
+    if (scratch_.cols() != n) scratch_.resize(N, n);
+    const double step = 1.0 / n;
+    double u = uniform_(rng_) * step, c = b.w(0);
+    int j = 0;
+    for (int i = 0; i < n; ++i) {
+      while (u > c && j < n - 1) c += b.w(++j);
+      scratch_.col(i) = b.X.col(j);
+      u += step;
+    }
+    b.X.swap(scratch_);
+    b.w.setConstant(n, step);
+  }
+
+  M m_;
+  Z z_;
+  FilterSettings s_;
+  mutable Rng rng_;
+  mutable Rng frng_;
+  mutable boost::random::normal_distribution<double> normal_;
+  mutable boost::random::uniform_01<double> uniform_;
+  mutable Eigen::VectorXd q_;
+  mutable Eigen::Matrix<double, N, Eigen::Dynamic> scratch_;
+  mutable double dt_ = -1.0;
+  mutable MatN<N> Lq_ = MatN<N>::Zero();
+  Mat2d Rinv_;
+};
+
+}  // namespace foresight::estimators
