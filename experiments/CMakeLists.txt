@@ -2,8 +2,18 @@
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp
-            track.cpp tracking.cpp pedestrians.cpp tools.cpp results_io.cpp episode.cpp plot.cpp report.cpp render.cpp)
+# The folders are the pipeline (docs/architecture.md); includes between them go one way,
+# checked by tests/experiments/layering_test.cpp.
+add_library(foresight_experiments
+  rows.cpp version.cpp
+  spec/plugins.cpp spec/spec.cpp
+  episode/trial.cpp episode/episode.cpp
+  results/recorder.cpp results/results_io.cpp
+  run/run.cpp
+  analysis/statistics.cpp analysis/summary.cpp analysis/baseline.cpp
+  report/plot.cpp report/report.cpp report/render.cpp
+  studies/track.cpp studies/tracking.cpp studies/pedestrians.cpp
+  cli/tools.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
@@ -19,6 +29,6 @@ add_custom_target(foresight_version
 add_dependencies(foresight_experiments foresight_version)
 target_include_directories(foresight_experiments PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
-add_executable(foresight main.cpp)
+add_executable(foresight cli/main.cpp)
 target_link_libraries(foresight PRIVATE foresight::experiments Boost::program_options foresight_warnings)
 set_target_properties(foresight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -25,7 +25,7 @@
 #include "core/random.hpp"
 #include "estimators/filter.hpp"
 #include "estimators/filters.hpp"
-#include "experiments/plugins.hpp"
+#include "experiments/spec/plugins.hpp"
 
 namespace {
 

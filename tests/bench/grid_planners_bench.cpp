@@ -29,7 +29,7 @@
 #include <boost/random/bernoulli_distribution.hpp>
 
 #include "core/random.hpp"
-#include "experiments/plugins.hpp"
+#include "experiments/spec/plugins.hpp"
 #include "planners/astar.hpp"
 #include "planners/dstar_lite.hpp"
 #include "planners/risk_models.hpp"

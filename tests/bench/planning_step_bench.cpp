@@ -5,7 +5,7 @@
 // (198,198); gaussian_position sensor, noise 0.3 cells. Built through the
 // plugin registry from JSON, as an experiment file would, with a fixed seed.
 //
-// A step is what experiments/trial.cpp does each tick before moving the
+// A step is what experiments/episode/trial.cpp does each tick before moving the
 // robot: estimator step with the tick's 2000 measurements, forecast over
 // the risk model's horizon H, risk-map build, one A* query from (1,1) to
 // (198,198). The world is advanced and measured each iteration with the
@@ -32,7 +32,7 @@
 #include "core/forecast.hpp"
 #include "core/random.hpp"
 #include "estimators/simple.hpp"
-#include "experiments/plugins.hpp"
+#include "experiments/spec/plugins.hpp"
 #include "planners/astar.hpp"
 #include "planners/risk_models.hpp"
 #include "worlds/world.hpp"

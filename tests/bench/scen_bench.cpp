@@ -17,8 +17,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "experiments/plugins.hpp"
-#include "experiments/tools.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/cli/tools.hpp"
 #include "worlds/map_file.hpp"
 
 namespace {

@@ -5,7 +5,7 @@
 #include <boost/random/uniform_real_distribution.hpp>
 
 #include "core/random.hpp"
-#include "experiments/summary.hpp"
+#include "experiments/analysis/summary.hpp"
 
 using namespace foresight;
 using namespace foresight::experiments;

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
-#include "experiments/recorder.hpp"
+#include "experiments/results/recorder.hpp"
 
 using namespace foresight::testing;
 using json = nlohmann::json;

@@ -15,10 +15,10 @@
 
 #include "cli.hpp"
 #include "core/error.hpp"
-#include "experiments/plugins.hpp"
-#include "experiments/recorder.hpp"
-#include "experiments/spec.hpp"
-#include "experiments/trial.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/results/recorder.hpp"
+#include "experiments/spec/spec.hpp"
+#include "experiments/episode/trial.hpp"
 
 using namespace foresight;
 using namespace foresight::experiments;

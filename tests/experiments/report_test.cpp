@@ -9,12 +9,12 @@
 #include <png.h>
 
 #include "cli.hpp"
-#include "experiments/episode.hpp"
-#include "experiments/plot.hpp"
-#include "experiments/plugins.hpp"
-#include "experiments/recorder.hpp"
-#include "experiments/report.hpp"
-#include "experiments/trial.hpp"
+#include "experiments/episode/episode.hpp"
+#include "experiments/report/plot.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/results/recorder.hpp"
+#include "experiments/report/report.hpp"
+#include "experiments/episode/trial.hpp"
 #include "png_colours.hpp"
 
 using namespace foresight;

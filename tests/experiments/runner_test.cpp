@@ -5,10 +5,10 @@
 #include <fstream>
 
 #include "cli.hpp"
-#include "experiments/plugins.hpp"
-#include "experiments/run.hpp"
-#include "experiments/spec.hpp"
-#include "experiments/trial.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/run/run.hpp"
+#include "experiments/spec/spec.hpp"
+#include "experiments/episode/trial.hpp"
 
 using namespace foresight;
 using namespace foresight::experiments;

@@ -1,4 +1,4 @@
-// Known answers for experiments/statistics.hpp.
+// Known answers for experiments/analysis/statistics.hpp.
 //
 // Reference numbers were computed by hand from the formulas in the header
 // (exact fractions for the binomial and signed-rank distributions) and
@@ -11,7 +11,7 @@
 
 #include <cmath>
 
-#include "experiments/statistics.hpp"
+#include "experiments/analysis/statistics.hpp"
 
 using namespace foresight::experiments;
 

@@ -1,5 +1,5 @@
-// The tracking and pedestrian studies end to end (experiments/tracking.hpp,
-// experiments/pedestrians.hpp): known answers, pairing, the results database.
+// The tracking and pedestrian studies end to end (experiments/studies/tracking.hpp,
+// experiments/studies/pedestrians.hpp): known answers, pairing, the results database.
 #include <sqlite3.h>
 
 #include <cmath>

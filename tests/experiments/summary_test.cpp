@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "experiments/summary.hpp"
+#include "experiments/analysis/summary.hpp"
 
 using foresight::experiments::median;
 

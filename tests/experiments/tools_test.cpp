@@ -1,4 +1,4 @@
-// `foresight plan` and `foresight scen` (experiments/tools.hpp) through the
+// `foresight plan` and `foresight scen` (experiments/cli/tools.hpp) through the
 // real program, and the scenario agreement suite: every registered planner
 // that is not continuous, built through the registry with its default
 // parameters, reproduces the optimal lengths of the MovingAI scenarios
@@ -14,8 +14,8 @@
 #include <gtest/gtest.h>
 
 #include "cli.hpp"
-#include "experiments/plugins.hpp"
-#include "experiments/tools.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/cli/tools.hpp"
 #include "worlds/map_file.hpp"
 
 using namespace foresight;

@@ -1,4 +1,4 @@
-// `foresight track` end to end (experiments/track.hpp, docs/track.md):
+// `foresight track` end to end (experiments/studies/track.hpp, docs/track.md):
 // a known answer, the column rules, and bad CSVs (exit 2, FILE:LINE, no output).
 #include <fstream>
 #include <string>

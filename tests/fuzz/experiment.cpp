@@ -1,7 +1,7 @@
 // Fuzz target: an experiment file through `foresight validate` (every
 // problem) and `foresight run`'s checks (load_experiment + check_runnable).
-#include "experiments/plugins.hpp"
-#include "experiments/spec.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/spec/spec.hpp"
 #include "fuzz.hpp"
 
 using namespace foresight;

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "experiments/plugins.hpp"
+#include "experiments/spec/plugins.hpp"
 
 namespace foresight::fuzz {
 

@@ -2,8 +2,8 @@
 // a UKF with 3-step predictions over the rows). No estimate may be NaN.
 #include <sstream>
 
-#include "experiments/plugins.hpp"
-#include "experiments/track.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/studies/track.hpp"
 #include "fuzz.hpp"
 
 using namespace foresight;
