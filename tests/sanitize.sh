@@ -28,12 +28,14 @@ export ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
 (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS")
 
 # Short fuzz runs; new inputs go to a scratch corpus, the checked-in one is read only.
-for target in experiment movingai_map scenario ros_map measurements; do
+for target in experiment movingai_map scenario ros_map measurements merge report; do
   work="$BUILD_DIR/fuzz-corpus/$target"
+  max_len=4096
+  case $target in merge | report) max_len=32768 ;; esac  # their seeds: a database, a summary and an episode
   mkdir -p "$work"
   echo "fuzz: $target for ${FUZZ_SECONDS}s" >&2
   "$BUILD_DIR/fuzz/fuzz_$target" -max_total_time="$FUZZ_SECONDS" -rss_limit_mb=2048 -timeout=30 \
-    -max_len=4096 -print_final_stats=1 -artifact_prefix="$BUILD_DIR/fuzz-$target-" \
+    -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$BUILD_DIR/fuzz-$target-" \
     "$work" "tests/fuzz/corpus/$target" 2>"$BUILD_DIR/fuzz-$target.log" || {
     tail -40 "$BUILD_DIR/fuzz-$target.log" >&2
     exit 1

@@ -287,8 +287,8 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   const bool append = resume && fs::exists(db, ec);
   RecordedRun recorded;
   if (append) {
+    recorded = read_recorded_run(db.string());  // intact first, then made under these versions
     check_versions(db.string());
-    recorded = read_recorded_run(db.string());
     if (recorded.digest != planning->digest)
       throw InputError(db.string(), "was recorded for another experiment (digest " + recorded.digest +
                                         ", the experiment now resolves to " + planning->digest +

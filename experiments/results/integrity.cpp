@@ -91,6 +91,8 @@ void check_integrity(const std::string& path) {
   {
     Query q;
     int rc = sqlite3_prepare_v2(c.db, "PRAGMA quick_check(5)", -1, &q.st, nullptr);
+    if ((rc & 0xff) == SQLITE_NOTADB)
+      throw InputError(path, std::string("not a foresight results database (") + sqlite3_errmsg(c.db) + ")");
     if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "quick_check");
     std::string problems;
     while ((rc = sqlite3_step(q.st)) == SQLITE_ROW) {

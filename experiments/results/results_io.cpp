@@ -172,9 +172,6 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
                                       " has " + runs[0].digest + ")");
     {
       Db in(inputs[i], SQLITE_OPEN_READONLY);
-      for (const auto& t : tables_of(in.db, "main"))
-        if (std::find(kTables.begin(), kTables.end(), t.first) == kTables.end())
-          throw InputError(inputs[i], "unknown table '" + excerpt(t.first, 60) + "': not a table foresight writes");
       if (!o.partial) {
         const auto expected = rows_expected(r, table_rows(in.db, "main", "configs"), table_rows(in.db, "main", "methods"));
         if (expected && static_cast<long long>(r.rows.size()) < *expected)
@@ -214,20 +211,32 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
       const std::string& in = inputs[i];
       db.exec("ATTACH DATABASE " + quote_text(read_only_uri(in)) + " AS src", in, "cannot read");
       db.exec("BEGIN", out, "cannot write");
+      // The input's tables and columns are read as names (data), never as SQL.
+      std::vector<std::string> order = kTables;
+      for (const auto& t : tables_of(db.db, "src"))
+        if (std::find(kTables.begin(), kTables.end(), t.first) == kTables.end()) order.push_back(t.first);
       const auto have = tables_of(db.db, "src");
-      for (const std::string& table : kTables) {
+      for (const std::string& table : order) {
         if (!have.count(table) || (i > 0 && is_header_table(table))) continue;
-        // Columns by name: those of the output's table (foresight's schema) that the input has too.
-        const auto mine = columns_of(db.db, "main", table);
         const auto theirs = columns_of(db.db, "src", table);
+        if (theirs.empty()) continue;
+        // A table or column foresight's schema lacks (one a newer foresight adds) is
+        // made from its name alone: quoted identifiers, no type, no constraint.
+        if (columns_of(db.db, "main", table).empty()) {
+          std::string cols;
+          for (const auto& c : theirs) cols += (cols.empty() ? "" : ", ") + quote_id(c.first);
+          db.exec("CREATE TABLE main." + quote_id(table) + " (" + cols + ")", in, "cannot copy table " + excerpt(table, 60));
+        }
+        const auto mine = columns_of(db.db, "main", table);
         for (const auto& c : theirs)
           if (std::none_of(mine.begin(), mine.end(), [&](const auto& m) { return m.first == c.first; }))
-            throw InputError(in, "unknown column '" + excerpt(c.first, 60) + "' in table " + table);
+            db.exec("ALTER TABLE main." + quote_id(table) + " ADD COLUMN " + quote_id(c.first), in,
+                    "cannot add column " + excerpt(c.first, 60) + " of table " + excerpt(table, 60));
         std::string cols;
         for (const auto& c : theirs) cols += (cols.empty() ? "" : ", ") + quote_id(c.first);
         db.exec("INSERT INTO main." + quote_id(table) + " (" + cols + ") SELECT " + cols + " FROM src." +
                     quote_id(table),
-                in, "rows of table " + table + " clash with another input's");
+                in, "rows of table " + excerpt(table, 60) + " clash with another input's");
       }
       db.exec("COMMIT", out, "cannot write");
       db.exec("DETACH DATABASE src", in, "cannot close");

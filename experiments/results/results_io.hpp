@@ -8,7 +8,8 @@
 // (results/integrity.hpp), each shard complete unless `partial`. The output's
 // tables are made from foresight's own schema (results_schema_sql), never
 // from an input's schema text; an input's rows are copied column by column,
-// by name; a table or column foresight does not write is refused.
+// by name; a table or column foresight's schema lacks (one a newer version
+// adds) is created from its quoted name alone, without type or constraint.
 // experiment, configs and methods come from the first input, and the
 // experiment row's shard lists the merged shards. The output is written to
 // a temporary file and renamed at the end: on error, SIGTERM or SIGINT

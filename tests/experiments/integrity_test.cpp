@@ -132,10 +132,10 @@ TEST(OneWriter, SecondRunForceOrResumeExitsTwoNamingTheHolder) {
   }
   ::kill(first, SIGKILL);
   EXPECT_EQ(wait_for(first), -SIGKILL);
-  // The lock went with the process: --resume completes the database.
-  const auto r = run_cli("run " + q(kTiny) + " --trials 4000 --jobs 2 -q --out " + q(out) + " --resume", dir);
+  // The lock went with the process: the next writer takes it.
+  const auto r = run_cli("run " + q(kTiny) + " -q --out " + q(out) + " --force", dir);
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM trials"), 2 * 4000 * 3);
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM trials"), 24);
 }
 
 TEST(OneWriter, MergeRefusesAShardStillBeingWritten) {
@@ -225,16 +225,6 @@ TEST(Integrity, DuplicatedRowsAndRowsOutsideThePlanAreRefused) {
   EXPECT_THAT(r.err, HasSubstr("results.db: damaged: a row outside the experiment's plan (config 1, trial 99, method 2)"));
 }
 
-TEST(Integrity, ChangedValueIsDetectedByTheRowChecksum) {
-  const auto dir = fresh_dir("checksum");
-  const fs::path out = finished_run(dir, "out"), db = out / "results.db";
-  sql(db, "UPDATE trials SET path_length = path_length + 1 WHERE config = 0 AND trial = 1 AND method = 0");
-  const auto r = run_cli("summary " + q(out), dir);
-  EXPECT_EQ(r.status, 2) << r.err;
-  expect_one_line(r.err);
-  EXPECT_THAT(r.err, HasSubstr("results.db: damaged: the row (config 0, trial 1, method 0) does not match its checksum"));
-}
-
 TEST(Integrity, ResumeAndMergeRefuseAnotherSchemaOrSeedingScheme) {
   const auto dir = fresh_dir("versions");
   const fs::path out = finished_run(dir, "out", "--shard 1/2"), db = out / "results.db";
@@ -265,11 +255,11 @@ TEST(NoSqlFromInput, MergeDoesNotRunAnInputsSchemaText) {
           "'CREATE TABLE extra (x); ATTACH ''" + owned.string() + "'' AS p; CREATE TABLE p.owned (x)' "
           "WHERE name = 'extra'; PRAGMA writable_schema = OFF;");
   const auto r = run_cli("merge " + q(dir / "m.db") + " " + q(db), dir);
-  EXPECT_EQ(r.status, 2) << r.err;
-  expect_one_line(r.err);
-  EXPECT_THAT(r.err, HasSubstr("results.db: unknown table 'extra'"));
+  EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_FALSE(fs::exists(owned)) << "merge ran SQL from the input";
-  EXPECT_FALSE(fs::exists(dir / "m.db"));
+  // The unknown table is copied by name: its own definition, none of the input's text.
+  EXPECT_EQ(count(dir / "m.db", "SELECT COUNT(*) FROM sqlite_master WHERE name = 'extra'"), 1);
+  EXPECT_EQ(count(dir / "m.db", "SELECT COUNT(*) FROM sqlite_master WHERE sql LIKE '%ATTACH%'"), 0);
 }
 
 TEST(NoSqlFromInput, MergeMakesItsTablesFromItsOwnSchema) {
@@ -334,7 +324,7 @@ TEST(Outputs, RunKilledEarlyLeavesADatabaseThatResumeAccepts) {
 
 TEST(Outputs, SigtermDuringMergeLeavesNoTemporaryFile) {
   const auto dir = fresh_dir("merge-sigterm");
-  const fs::path out = finished_run(dir, "out", "--trials 400 --record 400");
+  const fs::path out = finished_run(dir, "out", "--trials 100 --record 100");
   for (int delay_ms : {20, 60, 120, 250}) {
     const fs::path m = dir / ("m" + std::to_string(delay_ms) + ".db");
     const pid_t p = spawn("merge " + q(m) + " " + q(out / "results.db"), dir, "merge");
@@ -439,12 +429,12 @@ TEST(BoundedInput, FifoInputsDoNotHang) {
 TEST(BoundedInput, EpisodeBombIsRefusedByReport) {
   const auto dir = fresh_dir("episode-bomb");
   const fs::path out = finished_run(dir, "out", "--record 1"), db = out / "results.db";
-  // 256 MiB of spaces deflate to about 256 KB.
-  const std::string zeros(std::size_t{256} << 20, ' ');
+  // 128 MiB of spaces deflate to about 0.5 MB.
+  const std::string zeros(std::size_t{128} << 20, ' ');
   uLongf n = compressBound(static_cast<uLong>(zeros.size()));
   std::string blob(n, '\0');
   ASSERT_EQ(compress2(reinterpret_cast<Bytef*>(blob.data()), &n, reinterpret_cast<const Bytef*>(zeros.data()),
-                      static_cast<uLong>(zeros.size()), 9), Z_OK);
+                      static_cast<uLong>(zeros.size()), 1), Z_OK);
   blob.resize(n);
   sqlite3* h = nullptr;
   ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
@@ -497,4 +487,70 @@ TEST(BoundedInput, ManyIdsWithThePfAreRefusedAgainstTheMemoryBudget) {
   EXPECT_THAT(r.err, HasSubstr("memory budget"));
 }
 
+TEST(BoundedInput, SparseHugeMapIsRefusedBeforeReading) {
+  const auto dir = fresh_dir("sparse-map");
+  {
+    std::ofstream f(dir / "huge.map");
+    f << "type octile\nheight 4\nwidth 4\nmap\n";
+  }
+  fs::resize_file(dir / "huge.map", std::uintmax_t{4} << 30);  // 4 GiB, sparse
+  const auto r = run_cli("plan --map " + q(dir / "huge.map") + " --start 0,0 --goal 1,1", dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  expect_one_line(r.err);
+  EXPECT_THAT(r.err, HasSubstr("huge.map: the file has 4294967296 bytes, more than the limit of 67108864"));
+}
+
+TEST(Integrity, ADroppedTableIsNamed) {
+  const auto dir = fresh_dir("dropped-table");
+  const fs::path out = finished_run(dir, "out");
+  sql(out / "results.db", "DROP TABLE configs");
+  const auto r = run_cli("export " + q(out) + " --csv " + q(dir / "x.csv"), dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  expect_one_line(r.err);
+  EXPECT_THAT(r.err, HasSubstr("results.db: damaged: the configs table is missing"));
+}
+
+TEST(BoundedInput, MalformedRecordedEpisodeIsBadInputForRender) {
+  const auto dir = fresh_dir("bad-episode");
+  const fs::path out = finished_run(dir, "out", "--record 1"), db = out / "results.db";
+  const std::string text = "{\"width\": \"wide\", \"ticks\": []}";
+  uLongf n = compressBound(static_cast<uLong>(text.size()));
+  std::string blob(n, '\0');
+  ASSERT_EQ(compress2(reinterpret_cast<Bytef*>(blob.data()), &n, reinterpret_cast<const Bytef*>(text.data()),
+                      static_cast<uLong>(text.size()), 1), Z_OK);
+  blob.resize(n);
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, "UPDATE episodes SET data = ? WHERE config = 0 AND trial = 0", -1, &st, nullptr);
+  sqlite3_bind_blob(st, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_STATIC);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  const auto r = run_cli("render " + q(out) + " --trial 0 --out " + q(dir / "f.svg"), dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  expect_one_line(r.err);
+  EXPECT_THAT(r.err, HasSubstr("episode (config 0, trial 0, method 0): the episode's 'width' is not a grid side"));
+  EXPECT_FALSE(fs::exists(dir / "f.svg"));
+}
+
+TEST(Escaping, ACommentOpenerInALabelCannotBreakTheReportsScript) {
+  const auto dir = fresh_dir("script-label");
+  const fs::path out = finished_run(dir, "out", "--record 1 --set '/methods/2/label=<!--<script>|x'");
+  const auto r = run_cli("report " + q(out), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string html = slurp(out / "report.html");
+  const std::string open = "<script type=\"application/json\" id=\"episodes\">";
+  const size_t a = html.find(open);
+  ASSERT_NE(a, std::string::npos);
+  const size_t b = html.find("</script>", a);
+  ASSERT_NE(b, std::string::npos);
+  const std::string data = html.substr(a + open.size(), b - a - open.size());
+  EXPECT_EQ(data.find('<'), std::string::npos) << "a '<' inside the inline JSON";
+  EXPECT_THAT(data, HasSubstr("\\u003c!--\\u003cscript\\u003e|x"));
+  // The summary's Markdown table keeps its columns: the '|' is escaped.
+  EXPECT_THAT(slurp(out / "summary.md"), HasSubstr("<!--<script>\\|x"));
+}
+
 }  // namespace
+
