@@ -501,11 +501,11 @@ TEST(Export, CsvHasOneRowPerTrialAndMethodWithEveryColumn) {
   const auto dir = fresh_dir("csv");
   std::ofstream(dir / "e.json") << R"({"name": "csv", "trials": 2, "world": {"width": 12, "height": 10,
     "dynamic_obstacles": {"count": 3}}, "methods": [{"label": "A*, \"plain\""}, {"label": "oracle", "estimator": "oracle"}],
-    "variants": [{"label": "one", "set": {}}, {"label": "two\nlines", "set": {"/sensor/noise_std": 0.1}}]})";
+    "variants": [{"label": "one", "set": {}}, {"label": "two, \"quoted\"", "set": {"/sensor/noise_std": 0.1}}]})";
   ASSERT_EQ(run_cli("run " + q(dir / "e.json") + " --out " + q(dir / "out") + " -q", dir).status, 0);
   const auto r = run_cli("export " + q(dir / "out") + " --csv " + q(dir / "t.csv"), dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto rows = parse_csv(slurp(dir / "t.csv"));
+  const auto rows = parse_csv(slurp(dir / "t.csv"));  // (a label with a line break is refused since issue 16)
   ASSERT_EQ(rows.size(), 1u + 2 * 2 * 2);
   const std::vector<std::string> header = rows[0];
   for (const char* col : {"config", "trial", "method", "seed", "success", "failure", "ticks", "path_length", "plans",
@@ -521,7 +521,7 @@ TEST(Export, CsvHasOneRowPerTrialAndMethodWithEveryColumn) {
     const TrialResult& t = db_rows[i - 1];
     EXPECT_EQ(rows[i][col("config")], std::to_string(t.config));
     EXPECT_EQ(rows[i][col("method_label")], t.method == 0 ? "A*, \"plain\"" : "oracle");
-    EXPECT_EQ(rows[i][col("config_label")], t.config == 0 ? "one" : "two\nlines");
+    EXPECT_EQ(rows[i][col("config_label")], t.config == 0 ? "one" : "two, \"quoted\"");
     EXPECT_EQ(rows[i][col("ticks")], std::to_string(t.ticks));
     EXPECT_EQ(rows[i][col("failure")], t.failure);
     std::istringstream times(rows[i][col("plan_times_ms")]);
