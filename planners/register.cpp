@@ -58,11 +58,45 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
             arrival, [](const Params& p) { return std::make_unique<ArrivalTimeRisk>(p); });
 
   ParamSpecs timed = gate_params(10);
-  timed.push_back(param::choice("beyond", "snapshot", {"last", "snapshot"},
-                                "beyond the horizon: the last forecast layer, or the current estimates"));
+  timed.push_back(param::choice("beyond", "snapshot", {"last", "snapshot", "free"},
+                                "beyond the horizon: the last forecast layer or the current estimates "
+                                "(both for good, they may seal the map), or static cells only"));
   risks.add("timed",
             "layer k = the gates of tick t0+k, for planners that wait (space-time A*, SIPP)", timed,
             [](const Params& p) { return std::make_unique<TimedRisk>(p); });
+
+  // Probability models (planners/risk_models.hpp).
+  auto probability_params = [](ParamSpecs extra) {
+    ParamSpecs p = {
+        param::integer("horizon", 10, 0, 10000, "forecast ticks used, H"),
+        param::number("truncation", 1e-4, 1e-12, 0.1,
+                      "occupancy mass a cell may miss by stamping each Gaussian over m +- r sigma only"),
+        param::number("extent", 0.0, 0.0, 100.0, "obstacle half-width, cells (0: a point)"),
+        param::choice("beyond", "free", {"free", "snapshot", "last", "decay"},
+                      "beyond the horizon: free; current probabilities once; the last layer for "
+                      "beyond_ticks; decay to the static prior over beyond_ticks"),
+        param::integer("beyond_ticks", 10, 1, 1000, "ticks of 'last' or 'decay' beyond the horizon"),
+    };
+    p.insert(p.end(), extra.begin(), extra.end());
+    return p;
+  };
+  risks.add("chance",
+            "occupancy probability per cell and tick from the forecast; cells with p > epsilon are "
+            "blocked (per-cell chance constraint)",
+            probability_params({param::number("epsilon", 0.05, 0.0, 1.0,
+                                              "largest occupancy probability of a cell entered")}),
+            [](const Params& p) {
+              return std::make_unique<ProbabilityRisk>(p, ProbabilityRisk::Use::chance);
+            });
+  risks.add("risk_cost",
+            "occupancy probability per cell and tick; planners add lambda * -log(1 - p) (or lambda * "
+            "p) per tick in a cell to the path length",
+            probability_params({param::number("lambda", 10.0, 0.0, 1e6, "cost of a certain collision, cells"),
+                                param::choice("form", "log", {"log", "linear"},
+                                              "-log(1 - p) (log P(no collision)) or p (expected collisions)")}),
+            [](const Params& p) {
+              return std::make_unique<ProbabilityRisk>(p, ProbabilityRisk::Use::cost);
+            });
 
   policies.add("every_tick", "plan at every tick", {},
                [](const Params&) { return std::make_unique<EveryTick>(); });

@@ -1,5 +1,25 @@
 // Risk models: how a planner sees the forecast (DESIGN.md §1).
 //
+// ---- In brief, for trial code (fallbacks) and other readers ---------------
+// A RiskMap has layers k = 0 .. layers() - 1 (tick t0 + k; every lookup
+// clamps k to the last layer). Every map answers
+//   blocked(cell, k)      the cell may not be entered at tick t0 + k;
+//   has_probability()     whether it carries occupancy probabilities, and
+//   probability(cell, k)  P(some dynamic obstacle occupies the cell at tick
+//                         t0 + k); 0 on a map without them (the gate models);
+//   has_cost(), cost(cell, k)  the risk cost a planner adds for each tick the
+//                         robot is in the cell (0 when the model has none).
+// A fallback that picks the safest next move reads probability(cell, 1),
+// the next tick, on the robot's cell and its neighbours.
+// Registered risk models with probability layers (planners/risk_models.hpp):
+//   "chance"    block where p > epsilon (a per-cell chance constraint);
+//   "risk_cost" add lambda * -log(1 - p) (or lambda * p) per tick in a cell.
+// Planners that read them: "astar" (the cost at the arrival depth),
+// "spacetime_astar" and "sipp" (the cost per tick, waits included: the
+// length + lambda * risk optimum), "risk_bounded" (the shortest path whose
+// summed per-step probability stays <= a bound, planners/risk_bounded.hpp).
+// ---------------------------------------------------------------------------
+//
 // A RiskMap is a stack of blocked-cell layers over the grid. Layer k says
 // which cells are blocked for a robot that arrives there after k moves
 // (tick t0 + k); static cells are blocked in every layer. Lookups clamp k to
@@ -11,9 +31,51 @@
 // satisfy (c - m)^T C^-1 (c - m) <= gamma, with gamma = -2 ln(1 - p) the
 // chi-square quantile with 2 degrees of freedom for probability p (exact
 // for 2 dof); the cell containing m is always covered. The gate's half
-// widths are capped at `max_radius` cells.
+// widths are capped at `max_radius` cells. A gate is not the probability
+// that the obstacle is in a cell (a cell whose centre lies outside the gate
+// can hold much of the mass): the probability layers are.
+//
+// Probability layers. Cell (x, y) is the unit square [x - 1/2, x + 1/2] x
+// [y - 1/2, y + 1/2] (core/grid.hpp, cell_of). An obstacle whose centre is
+// distributed N(m, C) and whose footprint is a square of half-width e (its
+// extent; 0 for the point obstacles of today's worlds) occupies the cell
+// when its centre lies in the cell widened by e on every side:
+//   p_i(cell) = P(X in [x - 1/2 - e, x + 1/2 + e] x [y - 1/2 - e, y + 1/2 + e]).
+// - Diagonal C (|rho| < kDiagonalRho): a product of two normal CDF
+//   differences, Phi taken from a table of Phi and phi at steps h = 1/32 on
+//   [-8, 8] with cubic Hermite interpolation: |error of Phi| <= h^4/384 *
+//   max|Phi''''| = 3.5e-9 (max|phi'''| = 1.38), so a cell's mass is off by at
+//   most 1.5e-8 (normal_cdf_fast is checked against erfc in the tests).
+//   Treating |rho| < kDiagonalRho = 1e-6 as 0 adds at most (2/pi) |rho| /
+//   sqrt(1 - rho^2) < 7e-7 (d Phi2 / d rho = phi2 <= 1 / (2 pi sqrt(1 -
+//   rho^2)), at each of the 4 corners).
+// - Correlated C: exact, by inclusion-exclusion of the bivariate normal CDF
+//   at the 4 corners, Phi2(h, k; rho) = (Phi(h) + Phi(k)) / 2 - T(h, a_h) -
+//   T(k, a_k) - beta (Owen, Ann. Math. Statist. 27(4), 1956, eq. 3.1), with
+//   Owen's T from Boost.Math (Patefield & Tandy, J. Stat. Softw. 5(5), 2000;
+//   near double precision): a cell's mass is off by < 1e-12 (the 4-term
+//   difference's rounding; tests: Monte Carlo with 10^6 samples and the
+//   closed forms). Corners shared by neighbouring cells are evaluated once.
+//   It costs several times the diagonal path per cell (docs/performance.md).
+// - A mixture forecast (core/forecast.hpp, components(k, i) > 1) gives the
+//   weighted sum of its components' masses, p_i = sum_j w_j p_ij.
+// - Truncation: a component is stamped only on the cells that meet the box
+//   m +- r sigma (sigma per axis, r = -Phi^-1(truncation)). A cell outside
+//   it lies wholly beyond r sigma on one axis, so the mass it misses is <=
+//   truncation (typ. 1e-4, r = 3.72); a component misses <= 4 truncation in all.
+// - Several obstacles: p(cell) = 1 - prod_i (1 - p_i(cell)), which assumes
+//   the obstacles' positions independent (the trackers forecast each
+//   obstacle alone; correlations such as obstacles avoiding each other are
+//   not modelled). A layer stores the float prod_i (1 - p_i), 1 where no
+//   obstacle reaches, so p carries float rounding (~6e-8).
+// - A point forecast (a variance < kPointVariance, e.g. the oracle) has p = 1
+//   in the cells that its centre's widened square meets.
+// Cost: a probability layer is 4 bytes a cell; stamping allocates nothing
+// once sized.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -28,6 +90,7 @@ class RiskMap {
   /// Sizes for `layers` layers over `grid` and fills every layer with the static cells.
   /// `forecast` (optional) is the forecast the layers were built from, kept as a
   /// view for planners that work in continuous space (it must outlive the map's use).
+  /// Probability layers and the cost are switched off (enable_probability turns them on).
   void reset(const Grid& grid, int layers, const Forecast* forecast = nullptr);
   const Grid& grid() const { return *grid_; }
   /// The forecast behind the layers, or nullptr when the map was built without one.
@@ -53,18 +116,101 @@ class RiskMap {
                   int count = 1);
   /// Cells blocked by dynamic obstacles in a layer (for statistics).
   int dynamic_blocked(int layer) const;
+  /// Copies layer `from` (blocked bytes, and probabilities when on) onto layer `to`.
+  void copy_layer(int from, int to);
+
+  // ---- Probability layers (see the header) ---------------------------------
+  /// Gives every layer a probability layer with p = 0 everywhere (call after
+  /// reset(); keeps capacity). Without it has_probability() is false.
+  void enable_probability();
+  bool has_probability() const { return prob_on_; }
+  /// P(some dynamic obstacle occupies cell `index` at layer k (clamped)); 0
+  /// without probability layers.
+  double probability(int index, int k) const {
+    return prob_on_ ? 1.0 - static_cast<double>(free_[at(k, index)]) : 0.0;
+  }
+  /// Layer k (clamped) of prod_i (1 - p_i), flat, grid().size() floats (1 = no obstacle).
+  const float* free_probability(int k) const { return free_.data() + at(k, 0); }
+  float* free_probability(int layer) {
+    return free_.data() + static_cast<size_t>(layer) * static_cast<size_t>(size_);
+  }
+  /// Multiplies (1 - weight * mass) into layer `layer` over the cells of
+  /// N(mean, cov) (extent and truncation as in the header).
+  void stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, double truncation,
+                      int layer, double weight = 1.0);
+  /// Stamps obstacle i of forecast tick k, its mixture or its Gaussian, into `layer`.
+  void stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation, int layer);
+  /// Blocked bytes of layers [first, last] = static | (p > epsilon).
+  void block_above(double epsilon, int first, int last);
+
+  // ---- Risk cost -----------------------------------------------------------
+  /// How cost() turns p into a cost: none; log, lambda * -log(1 - p) with p
+  /// capped at 1 - 1e-6 (so at most 13.8 lambda); linear, lambda * p.
+  enum class CostForm { none, log, linear };
+  /// Needs the probability layers; lambda <= 0 means no cost.
+  void set_cost(CostForm form, double lambda) {
+    cost_form_ = prob_on_ && lambda > 0.0 ? form : CostForm::none;
+    lambda_ = lambda;
+  }
+  bool has_cost() const { return cost_form_ != CostForm::none; }
+  /// Cost of being in cell `index` at layer k (clamped), >= 0: planners add it
+  /// for every tick the robot spends in a cell (moving in or waiting).
+  double cost(int index, int k) const {
+    if (cost_form_ == CostForm::none) return 0.0;
+    const float f = free_[at(k, index)];
+    if (f >= 1.0f) return 0.0;
+    if (cost_form_ == CostForm::linear) return lambda_ * (1.0 - static_cast<double>(f));
+    return -lambda_ * std::log(std::max(static_cast<double>(f), 1e-6));
+  }
 
  private:
+  size_t at(int k, int index) const {
+    const int l = k < last_ ? k : last_;
+    return static_cast<size_t>(l) * static_cast<size_t>(size_) + static_cast<size_t>(index);
+  }
+  void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double truncation, double weight,
+                 float* layer, double* into);
+
   const Grid* grid_ = nullptr;
   const Forecast* forecast_ = nullptr;
   int size_ = 0;
   int layers_ = 0;
   int last_ = 0;
   std::vector<std::uint8_t> data_;
+  bool prob_on_ = false;
+  CostForm cost_form_ = CostForm::none;
+  double lambda_ = 0.0;
+  std::vector<float> free_;       // layers x cells: prod_i (1 - p_i)
+  std::vector<double> mix_;       // one mixture obstacle's mass over its box
+  int mix_x0_ = 0, mix_y0_ = 0, mix_w_ = 0;  // that box's origin and width
+  std::vector<double> ex_, ey_;   // per-axis edge CDFs / cell masses of one component
 };
 
 /// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).
 double chi2_2dof(double p);
+
+// ---- Gaussian masses: the exact forms and the fast one the layers use -----
+/// |rho| below which a covariance counts as diagonal (error bound in the header).
+inline constexpr double kDiagonalRho = 1e-6;
+/// A variance below this (cells^2) makes that axis a point.
+inline constexpr double kPointVariance = 1e-18;
+/// Standard normal CDF, exact (erfc).
+double normal_cdf(double z);
+/// Standard normal CDF from the interpolation table, |error| <= 3.5e-9.
+double normal_cdf_fast(double z);
+/// -Phi^-1(t) for 0 < t < 1/2 (Boost.Math): the truncation radius r in sigmas.
+double truncation_sigmas(double t);
+/// Bivariate standard normal CDF P(Z1 <= h, Z2 <= k) with corr(Z1, Z2) =
+/// rho, |rho| < 1 (Owen's T form; h, k may be +-infinity).
+double bivariate_normal_cdf(double h, double k, double rho);
+/// Mass of N(mean, cov) over [x0, x1] x [y0, y1], exact (erfc or Owen's T);
+/// a variance below kPointVariance makes that axis a point.
+double rect_mass(const Vec2& mean, const Mat2& cov, double x0, double x1, double y0, double y1);
+/// Mass over cell c widened by `extent` on each side.
+inline double cell_mass(const Vec2& mean, const Mat2& cov, Cell c, double extent = 0.0) {
+  return rect_mass(mean, cov, c.x - 0.5 - extent, c.x + 0.5 + extent, c.y - 0.5 - extent,
+                   c.y + 0.5 + extent);
+}
 
 /// Turns a forecast into a RiskMap (registry kind "risk").
 class RiskModel {

@@ -1,5 +1,8 @@
 #include "planners/risk_models.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace foresight::planners {
 
 Gate::Gate(const Params& p)
@@ -45,11 +48,13 @@ void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
 }
 
 TimedRisk::TimedRisk(const Params& p)
-    : g_(p), beyond_snapshot_(p.string("beyond") == "snapshot") {}
+    : g_(p), beyond_snapshot_(p.string("beyond") == "snapshot"),
+      beyond_free_(p.string("beyond") == "free") {}
 
 void TimedRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
   const int h = std::min(g_.horizon, f.horizon());
-  out.reset(grid, beyond_snapshot_ ? h + 2 : h + 1, &f);
+  // "free": layer h + 1 keeps the static cells only.
+  out.reset(grid, beyond_snapshot_ || beyond_free_ ? h + 2 : h + 1, &f);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     for (int k = 0; k <= h; ++k) out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k);
@@ -58,6 +63,79 @@ void TimedRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
       if (grid.in_bounds(c)) out.block(grid.index(c), h + 1);
     }
   }
+}
+
+namespace {
+Beyond beyond_of(const std::string& s) {
+  if (s == "snapshot") return Beyond::snapshot;
+  if (s == "last") return Beyond::last;
+  if (s == "decay") return Beyond::decay;
+  return Beyond::free;
+}
+}  // namespace
+
+ProbabilityRisk::ProbabilityRisk(const Params& p, Use use)
+    : use_(use), horizon_(int(p.integer("horizon"))),
+      epsilon_(use == Use::chance ? p.number("epsilon") : 1.0),
+      truncation_(p.number("truncation")), extent_(p.number("extent")),
+      form_(use == Use::cost ? (p.string("form") == "linear" ? RiskMap::CostForm::linear
+                                                             : RiskMap::CostForm::log)
+                             : RiskMap::CostForm::none),
+      lambda_(use == Use::cost ? p.number("lambda") : 0.0), beyond_(beyond_of(p.string("beyond"))),
+      beyond_ticks_(int(p.integer("beyond_ticks"))) {}
+
+int ProbabilityRisk::layers(int h) const {
+  switch (beyond_) {
+    case Beyond::free: return h + 2;
+    case Beyond::snapshot: return h + 3;
+    case Beyond::last:
+    case Beyond::decay: return h + beyond_ticks_ + 2;
+  }
+  return h + 2;
+}
+
+void ProbabilityRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
+  const int h = std::min(horizon_, f.horizon());
+  const int n = layers(h), final_layer = n - 1;
+  out.reset(grid, n, &f);
+  out.enable_probability();
+  for (int i = 0; i < f.count(); ++i) {
+    if (!f.valid(i)) continue;
+    for (int k = 0; k <= h; ++k) out.stamp_obstacle(f, k, i, extent_, truncation_, k);
+  }
+  // Beyond the horizon; the final layer stays static-only unless decay.
+  const auto cells = static_cast<size_t>(grid.size());
+  switch (beyond_) {
+    case Beyond::free: break;
+    case Beyond::snapshot: out.copy_layer(0, h + 1); break;
+    case Beyond::last:
+      for (int l = h + 1; l < final_layer; ++l) out.copy_layer(h, l);
+      break;
+    case Beyond::decay: {
+      int valid = 0;
+      for (int i = 0; i < f.count(); ++i) valid += f.valid(i);
+      const int free_cells = grid.size() - grid.count_blocked();
+      const double prior =
+          free_cells > 0 ? 1.0 - std::pow(1.0 - 1.0 / free_cells, static_cast<double>(valid)) : 0.0;
+      const float* src = out.free_probability(h);
+      const std::uint8_t* stat = grid.data().data();
+      const int d = beyond_ticks_;
+      for (int j = 1; j <= d + 1; ++j) {
+        const double keep = j <= d ? 1.0 - static_cast<double>(j) / (d + 1) : 0.0;
+        float* dst = out.free_probability(h + j);
+        for (size_t c = 0; c < cells; ++c) {
+          if (stat[c]) continue;
+          const double p = prior + ((1.0 - static_cast<double>(src[c])) - prior) * keep;
+          dst[c] = static_cast<float>(1.0 - p);
+        }
+      }
+      break;
+    }
+  }
+  // The chance constraint on every layer but the final one (which holds no
+  // dynamic blocking: p = 0, or decay's prior).
+  if (use_ == Use::chance) out.block_above(epsilon_, 0, final_layer - 1);
+  out.set_cost(form_, lambda_);
 }
 
 }  // namespace foresight::planners

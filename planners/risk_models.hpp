@@ -21,8 +21,49 @@
 //                current estimated cells only ("snapshot", the default: an
 //                extra layer H + 1 with those cells). "last" keeps the
 //                widest gates forever and often walls the robot in.
+//                "free" (new): an extra layer H + 1 with the static cells only.
+//                The two older options can seal the map for good ("last"
+//                keeps the widest gates, "snapshot" the current cells, for
+//                every later tick); "snapshot" stays the default so that
+//                the paper's and the ablations' files keep their meaning.
 // Parameters: horizon H (ticks, typ. 5-20), gate_probability p (typ. 0.9-0.99),
 // max_radius (cells).
+//
+// Probability models (layers of occupancy probability, planners/risk.hpp):
+// chance    : layer k holds p(cell, t0 + k) from the forecast at tick t0 + k
+//             and blocks the cells with p > epsilon: a per-cell chance
+//             constraint (Blackmore, Ono & Williams, "Chance-constrained
+//             optimal path planning with obstacles", IEEE T-RO 27(6), 2011,
+//             doi:10.1109/TRO.2011.2161160, give the path-level form that
+//             allocates the risk; see planners/risk_bounded.hpp).
+//             Typ. epsilon 0.01-0.1.
+// risk_cost : the same layers, nothing blocked but the static cells; a planner
+//             adds lambda * -log(1 - p) ("log": the sum over a path is
+//             -log P(no collision) under independence) or lambda * p
+//             ("linear": lambda times the expected number of collisions)
+//             per tick the robot spends in a cell, after Greytak & Hover,
+//             "Analytic error variance predictions for planar vehicles",
+//             ICRA 2009 (doi:10.1109/ROBOT.2009.5152513), whose A* adds an
+//             analytic collision-risk cost to the path length. Typ. lambda
+//             5-100 (cells of detour worth one certain collision).
+// Both: horizon H (typ. 5-20), truncation (mass a stamped cell may miss,
+// typ. 1e-4), extent (obstacle half-width e, cells, default 0 = a point),
+// and what lies beyond the horizon (`beyond`, `beyond_ticks` D, typ. 5-20):
+//   free     : layer H + 1 holds the static cells only (p = 0);
+//   snapshot : layer H + 1 holds the probabilities of tick t0 (the current
+//              estimates) once, layer H + 2 is free;
+//   last     : layers H + 1 .. H + D repeat layer H, then free;
+//   decay    : layer H + j, j = 1 .. D, holds p = pbar + (p_H - pbar)(1 - j /
+//              (D + 1)), moving linearly towards the static prior pbar = 1 -
+//              (1 - 1/F)^N (N forecast obstacles spread uniformly and
+//              independently over the F statically free cells); layer
+//              H + D + 1 holds pbar in every free cell for good. chance
+//              never blocks on that last layer (pbar may exceed epsilon).
+// The last layer (clamped for every later tick) never blocks a dynamic cell,
+// so no option seals the map for good. Which planner supports which option:
+// space-time A*, SIPP and risk_bounded read every layer and may wait out any
+// of them; A* (a 2-D search) reads layer d at depth d, so it supports all
+// four but cannot wait; D* Lite and OMPL read layer 0 / the forecast only.
 //
 // Conflicts read from timed layers (DESIGN.md §3, Collisions). A robot
 // moving a -> b between ticks k and k+1 (a == b: a wait) is in conflict
@@ -94,7 +135,31 @@ class TimedRisk final : public RiskModel {
 
  private:
   Gate g_;
-  bool beyond_snapshot_;
+  bool beyond_snapshot_, beyond_free_;
+};
+
+/// The beyond-the-horizon options of the probability models (header).
+enum class Beyond { free, snapshot, last, decay };
+
+/// chance and risk_cost (header).
+class ProbabilityRisk final : public RiskModel {
+ public:
+  enum class Use { chance, cost };
+  ProbabilityRisk(const Params& p, Use use);
+  int horizon() const override { return horizon_; }
+  bool timed() const override { return true; }
+  void build(const Grid& grid, const Forecast& f, RiskMap& out) const override;
+  /// Layers build() makes for a forecast of horizon h (at most horizon()).
+  int layers(int h) const;
+
+ private:
+  Use use_;
+  int horizon_;
+  double epsilon_, truncation_, extent_;
+  RiskMap::CostForm form_;
+  double lambda_;
+  Beyond beyond_;
+  int beyond_ticks_;
 };
 
 }  // namespace foresight::planners

@@ -1,0 +1,304 @@
+// Occupancy probability layers: cell masses against closed forms and Monte
+// Carlo, the combination over obstacles, mixtures, truncation, the
+// probability models (chance, risk_cost) and their beyond-the-horizon options.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <boost/random/normal_distribution.hpp>
+#include <boost/random/uniform_real_distribution.hpp>
+
+#include "core/random.hpp"
+#include "planners/risk_models.hpp"
+#include "tables.hpp"
+
+using namespace foresight;
+using namespace foresight::planners;
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+
+Mat2 cov_of(double sx, double sy, double rho) {
+  Mat2 c;
+  c << sx * sx, rho * sx * sy, rho * sx * sy, sy * sy;
+  return c;
+}
+
+std::unique_ptr<RiskModel> risk(const json& j) {
+  const auto& t = foresight::testing::planner_tables();
+  return t.risks.make(resolve_plugin("risk", j, {"t", ""}, t.lookup()));
+}
+
+TEST(NormalCdf, FastTableAgainstErfc) {
+  double worst = 0.0;
+  for (double z = -9.0; z <= 9.0; z += 1e-4) worst = std::max(worst, std::abs(normal_cdf_fast(z) - normal_cdf(z)));
+  EXPECT_LT(worst, 3.5e-9);  // the bound stated in planners/risk.hpp
+  EXPECT_GT(worst, 0.0);
+}
+
+TEST(BivariateNormal, ClosedForms) {
+  // Quadrant probability: Phi2(0, 0; rho) = 1/4 + asin(rho) / (2 pi) (Sheppard).
+  for (double rho : {-0.99, -0.7, -0.3, 0.0, 0.2, 0.5, 0.9, 0.999})
+    EXPECT_NEAR(bivariate_normal_cdf(0.0, 0.0, rho), 0.25 + std::asin(rho) / (2 * kPi), 1e-14) << rho;
+  // rho = 0: the product of the marginals; h = +inf: the other marginal.
+  for (double h : {-2.5, -0.3, 0.0, 0.7, 3.0})
+    for (double k : {-1.0, 0.4, 2.2}) {
+      EXPECT_NEAR(bivariate_normal_cdf(h, k, 0.0), normal_cdf(h) * normal_cdf(k), 1e-14);
+      EXPECT_NEAR(bivariate_normal_cdf(h, k, 0.6) + bivariate_normal_cdf(h, -k, -0.6), normal_cdf(h), 1e-14);
+    }
+  EXPECT_NEAR(bivariate_normal_cdf(INFINITY, 0.3, 0.5), normal_cdf(0.3), 1e-15);
+  EXPECT_EQ(bivariate_normal_cdf(-INFINITY, 0.3, 0.5), 0.0);
+  // rho -> 1: Phi2(h, k; rho) -> Phi(min(h, k)).
+  EXPECT_NEAR(bivariate_normal_cdf(0.3, 1.1, 0.999999), normal_cdf(0.3), 1e-4);
+}
+
+TEST(CellMass, DiagonalIsAProductOfCdfDifferences) {
+  const Vec2 m(3.2, -1.4);
+  const Mat2 c = cov_of(0.4, 1.3, 0.0);
+  for (int x = 1; x <= 5; ++x)
+    for (int y = -4; y <= 1; ++y) {
+      const double want = (normal_cdf((x + 0.5 - 3.2) / 0.4) - normal_cdf((x - 0.5 - 3.2) / 0.4)) *
+                          (normal_cdf((y + 0.5 + 1.4) / 1.3) - normal_cdf((y - 0.5 + 1.4) / 1.3));
+      EXPECT_NEAR(cell_mass(m, c, {x, y}), want, 1e-15);
+    }
+  // The whole plane holds mass 1; a point sits in its cell_of.
+  EXPECT_NEAR(rect_mass(m, cov_of(0.7, 0.2, 0.8), -50, 50, -50, 50), 1.0, 1e-12);
+  EXPECT_EQ(cell_mass(Vec2(2.5, 3.49), Mat2::Zero(), {3, 3}), 1.0);
+  EXPECT_EQ(cell_mass(Vec2(2.5, 3.49), Mat2::Zero(), {2, 3}), 0.0);
+}
+
+// Monte Carlo with 10^6 seeded samples: every cell of a 7 x 7 window within
+// 5 standard errors (sqrt(p (1 - p) / n)) plus the method's stated error.
+void against_monte_carlo(const Vec2& m, const Mat2& c, double extent, std::uint64_t seed) {
+  constexpr int kN = 1000000, kR = 3;
+  const Cell mc = cell_of(m);
+  std::vector<int> hits((2 * kR + 1) * (2 * kR + 1), 0);
+  Rng rng(seed);
+  boost::random::normal_distribution<double> z;
+  const Mat2 l = c.llt().matrixL();
+  for (int s = 0; s < kN; ++s) {
+    const Vec2 p = m + l * Vec2(z(rng), z(rng));
+    // Cells whose widened square holds p (several when extent > 0).
+    for (int dy = -kR; dy <= kR; ++dy)
+      for (int dx = -kR; dx <= kR; ++dx) {
+        const int x = mc.x + dx, y = mc.y + dy;
+        if (p.x() >= x - 0.5 - extent && p.x() < x + 0.5 + extent && p.y() >= y - 0.5 - extent &&
+            p.y() < y + 0.5 + extent)
+          ++hits[static_cast<size_t>((dy + kR) * (2 * kR + 1) + dx + kR)];
+      }
+  }
+  double total = 0.0;
+  for (int dy = -kR; dy <= kR; ++dy)
+    for (int dx = -kR; dx <= kR; ++dx) {
+      const double mc_p = hits[static_cast<size_t>((dy + kR) * (2 * kR + 1) + dx + kR)] / double(kN);
+      const double p = cell_mass(m, c, {mc.x + dx, mc.y + dy}, extent);
+      total += p;
+      const double se = std::sqrt(std::max(p * (1 - p), 1e-12) / kN);
+      EXPECT_NEAR(p, mc_p, 5 * se + 1e-6) << "cell " << dx << "," << dy << " rho "
+                                          << c(0, 1) / std::sqrt(c(0, 0) * c(1, 1));
+    }
+  EXPECT_GT(total, 0.5);
+}
+
+TEST(CellMass, CorrelatedAgainstMonteCarlo) {
+  against_monte_carlo(Vec2(10.3, 4.8), cov_of(0.8, 0.5, 0.7), 0.0, 1);
+  against_monte_carlo(Vec2(-2.1, 0.45), cov_of(1.2, 0.9, -0.95), 0.0, 2);
+  against_monte_carlo(Vec2(0.0, 0.0), cov_of(0.3, 0.3, 0.4), 0.0, 3);
+}
+
+TEST(CellMass, ExtentAgainstMonteCarlo) {
+  against_monte_carlo(Vec2(1.2, 2.7), cov_of(0.6, 0.4, 0.0), 0.3, 4);
+  against_monte_carlo(Vec2(1.2, 2.7), cov_of(0.6, 0.4, -0.5), 0.3, 5);
+}
+
+// The layer's stamped masses against cell_mass (exact) on a grid.
+TEST(ProbabilityLayer, StampEqualsExactMassWithinTheStatedErrors) {
+  Grid g(30, 20);
+  RiskMap m;
+  Rng rng(7);
+  boost::random::uniform_real_distribution<double> pos(-1.0, 31.0), sd(0.02, 3.0), rho(-0.97, 0.97), coin(0, 1);
+  for (int trial = 0; trial < 60; ++trial) {
+    const Vec2 mean(pos(rng), pos(rng) * 0.66);
+    const Mat2 c = cov_of(sd(rng), sd(rng), coin(rng) < 0.4 ? 0.0 : rho(rng));
+    const double extent = coin(rng) < 0.3 ? 0.25 : 0.0;
+    constexpr double kTrunc = 1e-4;
+    m.reset(g, 1);
+    m.enable_probability();
+    m.stamp_gaussian(mean, c, extent, kTrunc, 0);
+    for (int y = 0; y < g.height(); ++y)
+      for (int x = 0; x < g.width(); ++x) {
+        const double want = cell_mass(mean, c, {x, y}, extent);
+        // Float storage (6e-8 relative), the fast Phi (1.5e-8), truncation (kTrunc).
+        ASSERT_NEAR(m.probability(g.index(x, y), 0), want, kTrunc + 2e-7)
+            << trial << " at " << x << "," << y;
+      }
+  }
+}
+
+TEST(ProbabilityLayer, CombinesObstaclesAsIndependent) {
+  Grid g(5, 5);
+  RiskMap m;
+  m.reset(g, 2);
+  m.enable_probability();
+  const Mat2 a = cov_of(0.5, 0.5, 0.0), b = cov_of(0.7, 0.4, 0.3);
+  m.stamp_gaussian(Vec2(2, 2), a, 0.0, 1e-12, 1);
+  m.stamp_gaussian(Vec2(2.6, 1.5), b, 0.0, 1e-12, 1);
+  for (int i = 0; i < g.size(); ++i) {
+    const double pa = cell_mass(Vec2(2, 2), a, g.cell(i)), pb = cell_mass(Vec2(2.6, 1.5), b, g.cell(i));
+    EXPECT_NEAR(m.probability(i, 1), 1 - (1 - pa) * (1 - pb), 3e-7);
+    EXPECT_EQ(m.probability(i, 0), 0.0);
+  }
+}
+
+TEST(ProbabilityLayer, MixtureIsTheWeightedSumOfItsComponents) {
+  Grid g(12, 6);
+  Forecast f;
+  f.reset(0, 1, 0, 3);
+  f.set_components(0, 0, 2);
+  const Mat2 c0 = cov_of(0.4, 0.3, 0.0), c1 = cov_of(0.5, 0.6, -0.4);
+  f.set_component(0, 0, 0, 0.3, Vec2(2.2, 3.0), c0);
+  f.set_component(0, 0, 1, 0.7, Vec2(8.0, 2.5), c1);
+  f.finish_mixture(0, 0);
+  RiskMap m;
+  m.reset(g, 1);
+  m.enable_probability();
+  m.stamp_obstacle(f, 0, 0, 0.0, 1e-10, 0);
+  double total = 0.0;
+  for (int i = 0; i < g.size(); ++i) {
+    const double want = 0.3 * cell_mass(Vec2(2.2, 3.0), c0, g.cell(i)) + 0.7 * cell_mass(Vec2(8.0, 2.5), c1, g.cell(i));
+    EXPECT_NEAR(m.probability(i, 0), want, 2e-7);
+    total += m.probability(i, 0);
+  }
+  EXPECT_NEAR(total, 1.0, 1e-3);  // a little mass falls off the 6-row grid
+}
+
+TEST(ProbabilityLayer, TruncationBoundHolds) {
+  // A coarse truncation: no cell misses more than it.
+  Grid g(40, 40);
+  RiskMap m;
+  m.reset(g, 1);
+  m.enable_probability();
+  const Vec2 mean(20.3, 19.6);
+  const Mat2 c = cov_of(2.5, 1.5, 0.0);
+  m.stamp_gaussian(mean, c, 0.0, 1e-2, 0);
+  double worst = 0.0;
+  int zero = 0;
+  for (int i = 0; i < g.size(); ++i) {
+    const double miss = cell_mass(mean, c, g.cell(i)) - m.probability(i, 0);
+    worst = std::max(worst, miss);
+    zero += m.probability(i, 0) == 0.0;
+  }
+  EXPECT_LE(worst, 1e-2);
+  EXPECT_GT(zero, 100);  // it did truncate
+}
+
+Forecast one_obstacle(int horizon, Vec2 start, Vec2 step, double sd) {
+  Forecast f;
+  f.reset(0, 1, horizon);
+  for (int k = 0; k <= horizon; ++k) {
+    f.mean(k, 0) = start + k * step;
+    f.cov(k, 0) = Mat2::Identity() * sd * sd;
+  }
+  return f;
+}
+
+TEST(ProbabilityModels, ChanceBlocksAboveEpsilonOnly) {
+  Grid g(20, 9);
+  RiskMap m;
+  auto r = risk(json{{"type", "chance"}, {"horizon", 4}, {"epsilon", 0.05}});
+  r->build(g, one_obstacle(4, Vec2(3, 4), Vec2(1, 0), 0.6), m);
+  ASSERT_TRUE(m.has_probability());
+  EXPECT_FALSE(m.has_cost());
+  EXPECT_EQ(m.layers(), 6);
+  int blocked = 0;
+  for (int k = 0; k < m.layers(); ++k)
+    for (int i = 0; i < g.size(); ++i) {
+      const double p = m.probability(i, k);
+      if (p > 0.05 + 1e-6) { EXPECT_TRUE(m.blocked(i, k)) << k << " " << i; }
+      if (p < 0.05 - 1e-6) { EXPECT_FALSE(m.blocked(i, k)) << k << " " << i; }
+      blocked += m.blocked(i, k);
+    }
+  EXPECT_GT(blocked, 10);
+  EXPECT_EQ(m.dynamic_blocked(5), 0);  // beyond: free
+  EXPECT_NEAR(m.probability(g.index(5, 4), 2), cell_mass(Vec2(5, 4), Mat2::Identity() * 0.36, {5, 4}), 1e-6);
+}
+
+TEST(ProbabilityModels, RiskCostReadsMinusLogOfTheFreeProbability) {
+  Grid g(20, 9);
+  RiskMap m;
+  auto r = risk(json{{"type", "risk_cost"}, {"horizon", 3}, {"lambda", 10.0}});
+  r->build(g, one_obstacle(3, Vec2(3, 4), Vec2(1, 0), 0.5), m);
+  ASSERT_TRUE(m.has_cost());
+  EXPECT_EQ(m.dynamic_blocked(1), 0);
+  const int c = g.index(4, 4);
+  EXPECT_NEAR(m.cost(c, 1), -10.0 * std::log(1.0 - m.probability(c, 1)), 1e-9);
+  EXPECT_GT(m.cost(c, 1), 1.0);
+  EXPECT_EQ(m.cost(g.index(15, 0), 1), 0.0);
+  auto lin = risk(json{{"type", "risk_cost"}, {"horizon", 3}, {"lambda", 10.0}, {"form", "linear"}});
+  lin->build(g, one_obstacle(3, Vec2(3, 4), Vec2(1, 0), 0.5), m);
+  EXPECT_NEAR(m.cost(c, 1), 10.0 * m.probability(c, 1), 1e-9);
+}
+
+TEST(ProbabilityModels, BeyondTheHorizonNeverSeals) {
+  // A static obstacle wall forecast across a corridor: every option must leave
+  // the final (clamped) layer free of dynamic blocking.
+  Grid g(7, 3);
+  Forecast f;
+  f.reset(0, 3, 2);
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k <= 2; ++k) {
+      f.mean(k, i) = Vec2(3, i);
+      f.cov(k, i) = Mat2::Identity() * 0.01;
+    }
+  RiskMap m;
+  for (const char* beyond : {"free", "snapshot", "last", "decay"}) {
+    auto r = risk(json{{"type", "chance"}, {"horizon", 2}, {"epsilon", 0.01}, {"beyond", beyond}, {"beyond_ticks", 4}});
+    r->build(g, f, m);
+    const int wall = g.index(3, 1);
+    EXPECT_TRUE(m.blocked(wall, 2)) << beyond;
+    EXPECT_EQ(m.dynamic_blocked(m.layers() - 1), 0) << beyond;
+    EXPECT_FALSE(m.blocked(wall, 1000)) << beyond;
+    const std::string b = beyond;
+    if (b == "free") { EXPECT_EQ(m.layers(), 4); }
+    if (b == "snapshot") {
+      EXPECT_EQ(m.layers(), 5);
+      EXPECT_TRUE(m.blocked(wall, 3));
+      EXPECT_FALSE(m.blocked(wall, 4));
+    }
+    if (b == "last") {
+      EXPECT_EQ(m.layers(), 8);
+      EXPECT_TRUE(m.blocked(wall, 6));
+      EXPECT_EQ(m.probability(wall, 6), m.probability(wall, 2));
+    }
+    if (b == "decay") {
+      const double prior = 1.0 - std::pow(1.0 - 1.0 / 21.0, 3.0);
+      EXPECT_NEAR(m.probability(wall, 7), prior, 1e-6);
+      EXPECT_NEAR(m.probability(g.index(0, 0), 7), prior, 1e-6);
+      EXPECT_GT(m.probability(wall, 3), m.probability(wall, 5));
+      EXPECT_GT(m.probability(wall, 6), prior);
+    }
+  }
+  // The gate model's new "free" option too.
+  auto timed = risk(json{{"type", "timed"}, {"horizon", 2}, {"beyond", "free"}});
+  timed->build(g, f, m);
+  EXPECT_EQ(m.dynamic_blocked(m.layers() - 1), 0);
+  EXPECT_GT(m.dynamic_blocked(2), 0);
+}
+
+TEST(ProbabilityModels, AnOracleForecastIsCertain) {
+  Grid g(6, 6);
+  RiskMap m;
+  Forecast f;
+  f.reset(0, 1, 1);
+  f.mean(0, 0) = Vec2(2.2, 3.4);
+  f.mean(1, 0) = Vec2(3.0, 3.4);
+  f.cov(0, 0) = f.cov(1, 0) = Mat2::Zero();
+  risk(json{{"type", "chance"}, {"horizon", 1}})->build(g, f, m);
+  EXPECT_EQ(m.probability(g.index(2, 3), 0), 1.0);
+  EXPECT_EQ(m.probability(g.index(3, 3), 1), 1.0);
+  EXPECT_EQ(m.dynamic_blocked(1), 1);
+}
+
+}  // namespace
