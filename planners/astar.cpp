@@ -39,6 +39,7 @@ inline double octile(int dx, int dy) {
 }  // namespace
 
 void AStar::clear() {
+  cost_search_.clear();
   nodes4_.clear();
   level_.clear();
   next_.clear();
@@ -60,6 +61,7 @@ std::uint32_t AStar::next_generation() {
 
 void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                   PlanResult& out) {
+  if (risk.has_cost()) return cost_search_.solve(req, risk, limit, out);  // planners/cost_astar.hpp
   Stopwatch clock;
   const Grid& grid = risk.grid();
   auto finish = [&](PlanStatus s) {

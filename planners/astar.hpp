@@ -48,6 +48,10 @@
 // f, so this keeps the exact (f, g, index) order; the heap holds one bucket
 // instead of the whole frontier.
 //
+// Risk cost: a RiskMap with a cost (RiskMap::has_cost(), the risk_cost
+// model) is searched by CostAStar instead (planners/cost_astar.hpp: the
+// same 2-D search with length + risk.cost(cell, depth) per move).
+//
 // Memory: one flat node array per connectivity indexed by cell, each node
 // tagged with a generation stamp (no clearing between calls), holding g, a
 // closed bit and the direction of the move from its parent (the parent is
@@ -61,6 +65,7 @@
 #include <vector>
 
 #include "core/timer.hpp"
+#include "planners/cost_astar.hpp"
 #include "planners/planner.hpp"
 
 namespace foresight::planners {
@@ -143,6 +148,7 @@ class AStar final : public Planner {
   std::uint32_t head_[kBuckets] = {};
   std::int64_t cur_ = 0;  // key of the heap's bucket: floor(f * kKeyScale)
   size_t listed_ = 0;  // entries in the bucket lists
+  CostAStar cost_search_;  // maps with a risk cost
 };
 
 }  // namespace foresight::planners

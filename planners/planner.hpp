@@ -51,6 +51,9 @@ struct PlanResult {
   std::vector<PathStep> path;  // path[0] is the start at t0; empty unless found
   double cost = 0.0;           // path length (1 straight, sqrt 2 diagonal), plus
                                // wait_cost per tick waited for planners that wait
+                               // (and the risk cost over a risk_cost map)
+  double risk = 0.0;           // risk_bounded: the path's collision-risk bound
+                               // (planners/risk_bounded.hpp); 0 for the others
   PlanStats stats;
 };
 
@@ -73,6 +76,7 @@ inline std::optional<PlanStatus> screen_request(const PlanRequest& req, const Gr
                                                 PlanResult& out) {
   out.path.clear();
   out.cost = 0.0;
+  out.risk = 0.0;
   out.stats = {};
   if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return PlanStatus::invalid_start;
   if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return PlanStatus::invalid_goal;

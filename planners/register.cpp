@@ -2,6 +2,7 @@
 #include "planners/dstar_lite.hpp"
 #include "planners/ompl_planner.hpp"
 #include "planners/replan.hpp"
+#include "planners/risk_bounded.hpp"
 #include "planners/risk_models.hpp"
 #include "planners/sipp.hpp"
 #include "planners/spacetime_astar.hpp"
@@ -34,6 +35,19 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
   planners.add("sipp", "Safe Interval Path Planning over timed layers (Phillips & Likhachev 2011)",
                {wait_param()},
                [](const Params& p) { return std::make_unique<Sipp>(p.number("wait_cost")); });
+  planners.add("risk_bounded",
+               "space-time search for the cheapest path whose summed per-step occupancy probability "
+               "stays <= bound (Boole; or the product form); labels (cost, risk) with dominance",
+               {param::number("bound", 0.05, 0.0, 1.0, "collision-risk budget of the whole path, Delta"),
+                param::choice("form", "boole", {"boole", "product"},
+                              "sum of p <= bound, or 1 - prod(1 - p) <= bound"),
+                wait_param()},
+               [](const Params& p) {
+                 return std::make_unique<RiskBounded>(
+                     p.number("bound"),
+                     p.string("form") == "product" ? RiskBounded::Form::product : RiskBounded::Form::boole,
+                     p.number("wait_cost"));
+               });
   planners.add("dstar_lite",
                "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
                [](const Params&) { return std::make_unique<DStarLite>(); });

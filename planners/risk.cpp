@@ -103,7 +103,13 @@ double normal_cdf_fast(double z) {
 }
 
 double truncation_sigmas(double t) {
-  return std::sqrt(2.0) * boost::math::erfc_inv(2.0 * std::clamp(t, 1e-300, 0.5));
+  // Models call this with one value per build: keep the last answer (per thread).
+  thread_local double last_t = -1.0, last_r = 0.0;
+  if (t != last_t) {
+    last_r = std::sqrt(2.0) * boost::math::erfc_inv(2.0 * std::clamp(t, 1e-300, 0.5));
+    last_t = t;
+  }
+  return last_r;
 }
 
 double bivariate_normal_cdf(double h, double k, double rho) {

@@ -36,6 +36,19 @@
 // where no later departure exists. Vertex and swap conflicts are thus
 // exactly those of space-time A*.
 //
+// Risk cost (risk_cost models; RiskMap::cost, 0 otherwise): as in
+// space-time A*, every tick spent in a cell adds risk.cost(cell, tick). A
+// safe interval is then a maximal run of free ticks of equal cost (cells no
+// obstacle reaches keep one interval), the dominance test charges
+// wait_cost + the interval's cost per tick, and a successor interval is
+// entered at its earliest tick, or, when waiting in a is cheaper per tick
+// than waiting in b, at every tick of the window in which both are free
+// (the cost of arriving later is then linear in the arrival with a
+// smaller slope, so no single arrival dominates). A label may also wait on
+// into the next interval of its own cell when the two touch (only the cost
+// changes between them). The cost still equals
+// space-time A*'s on every instance (tests/planners/risk_planners_test.cpp).
+//
 // Heuristic and ties as in space-time A* (moves::timed_bound to the lowest
 // tick of the goal's unbounded interval; ties to the larger g); the goal is
 // reached only in its unbounded safe interval. Layer 0 is never checked at
@@ -73,6 +86,7 @@ class Sipp final : public Planner {
     int cell;
     int lo, hi;  // ticks - t0, hi = kForever when unbounded
     int head;    // its first label, -1 when none
+    double cost; // risk cost per tick in this interval (0 without risk_cost)
   };
   struct Label {  // an arrival (tick, cost) in a state: the search's node
     int state;
@@ -95,6 +109,7 @@ class Sipp final : public Planner {
   std::vector<State> pool_;
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
+  const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
   std::vector<moves::Entry> open_;
 };
 

@@ -115,7 +115,7 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
       if (!move_allowed(risk, a, b, layer)) return;
       const std::uint32_t id = static_cast<std::uint32_t>(next_layer * n + b);
       Node& nb = nodes[id];
-      const double ng = g + step;
+      const double ng = g + step + risk.cost(b, next_layer);  // risk cost of the arrival tick
       if (nb.stamp == closed_tag || (nb.stamp == open_tag && nb.g <= ng)) return;
       nb = {open_tag, e.node, ng};
       open_.push_back({f_of(b, next_layer, ng), ng, id});

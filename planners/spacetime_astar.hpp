@@ -9,8 +9,12 @@
 // in layer k + 1 and b in layer k"); a diagonal cuts no static corner.
 //
 // Cost: the path's length (a move costs move_cost: 1 straight, sqrt 2
-// diagonal, as in A*) plus wait_cost per tick waited; PlanResult.cost is
-// this cost. Ties in f go to the larger g, then the smaller state id.
+// diagonal, as in A*) plus wait_cost per tick waited, plus the RiskMap's
+// risk cost risk.cost(b, k + 1) of every tick spent in a cell (moving in or
+// waiting; 0 unless the model is risk_cost), so with risk_cost the search
+// minimises length + lambda * risk and may wait for an obstacle to pass;
+// PlanResult.cost is this cost. (The risk cost is >= 0: the heuristic
+// below stays admissible and consistent.) Ties in f go to the larger g, then the smaller state id.
 // Heuristic (moves::timed_bound): the octile (8) or Manhattan (4) distance
 // to the goal, raised by min(wait_cost, 1) per tick still needed before the
 // first tick from which the goal stays free (admissible and consistent).

@@ -22,6 +22,13 @@
 //     risk maps recorded at consecutive ticks, so they average over
 //     situations rather than repeat one. BM_ArrivalRiskBuild/H/0 is the
 //     same build without swap_guard, for comparison.
+//   BM_StepUkfChance/H, BM_StepUkfRiskCost/H: the UKF tick with the
+//     probability layers (chance, epsilon 0.05; risk_cost, lambda 10) and
+//     A* (CostAStar for risk_cost); BM_ChanceRiskBuild/H,
+//     BM_RiskCostBuild/H: those builds alone (blocked_1/H count the chance
+//     constraint's blocked share); BM_PlanRisk/H/planner: space-time A*,
+//     SIPP and risk_bounded on the risk_cost maps, and risk_bounded
+//     (bound 0.05) on them.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -34,6 +41,9 @@
 #include "estimators/simple.hpp"
 #include "experiments/plugins.hpp"
 #include "planners/astar.hpp"
+#include "planners/risk_bounded.hpp"
+#include "planners/sipp.hpp"
+#include "planners/spacetime_astar.hpp"
 #include "planners/risk_models.hpp"
 #include "worlds/world.hpp"
 
@@ -55,6 +65,12 @@ json world_spec() {
     "connectivity": 4,
     "dynamic_obstacles": {"type": "axis_bounce", "count": 2000, "speed_min": 0.2, "speed_max": 1.0}
   })");
+}
+
+json chance_spec(int horizon) { return {{"horizon", horizon}, {"epsilon", 0.05}, {"truncation", 1e-4}, {"extent", 0.0}, {"beyond", "free"}, {"beyond_ticks", 10}}; }
+json cost_spec(int horizon) {
+  return {{"horizon", horizon}, {"lambda", 10.0}, {"form", "log"}, {"truncation", 1e-4},
+          {"extent", 0.0}, {"beyond", "free"}, {"beyond_ticks", 10}};
 }
 
 json arrival_spec(int horizon, bool swap_guard = true) {
@@ -157,6 +173,22 @@ void BM_StepUkfArrival(benchmark::State& state) {
   whole_step(state, ukf, risk, h);
 }
 BENCHMARK(BM_StepUkfArrival)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
+
+void BM_StepUkfChance(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  const auto ukf_ptr = default_ukf();
+  const ProbabilityRisk risk(Params(chance_spec(h)), ProbabilityRisk::Use::chance);
+  whole_step(state, *ukf_ptr, risk, h);
+}
+BENCHMARK(BM_StepUkfChance)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
+
+void BM_StepUkfRiskCost(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  const auto ukf_ptr = default_ukf();
+  const ProbabilityRisk risk(Params(cost_spec(h)), ProbabilityRisk::Use::cost);
+  whole_step(state, *ukf_ptr, risk, h);
+}
+BENCHMARK(BM_StepUkfRiskCost)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
 
 void BM_StepLastObsSnapshot(benchmark::State& state) {
   estimators::LastObservation last;
@@ -274,6 +306,54 @@ BENCHMARK(BM_ArrivalRiskBuild)
     ->Args({5, 0})
     ->Args({10, 0})
     ->Unit(benchmark::kMicrosecond);
+
+void BM_ChanceRiskBuild(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  Sim sim;
+  const auto ukf_ptr = default_ukf();
+  const auto forecasts = record_forecasts(sim, *ukf_ptr, h);
+  risk_build(state, forecasts, sim.grid(), ProbabilityRisk(Params(chance_spec(h)), ProbabilityRisk::Use::chance));
+}
+BENCHMARK(BM_ChanceRiskBuild)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_RiskCostBuild(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  Sim sim;
+  const auto ukf_ptr = default_ukf();
+  const auto forecasts = record_forecasts(sim, *ukf_ptr, h);
+  risk_build(state, forecasts, sim.grid(), ProbabilityRisk(Params(cost_spec(h)), ProbabilityRisk::Use::cost));
+}
+BENCHMARK(BM_RiskCostBuild)->Arg(5)->Unit(benchmark::kMicrosecond);
+
+// Arguments: H, planner (0 space-time A*, 1 SIPP, 2 risk_bounded bound 0.05,
+// 3 A* (CostAStar)), on risk_cost maps.
+void BM_PlanRisk(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  Sim sim;
+  const auto ukf_ptr = default_ukf();
+  const auto forecasts = record_forecasts(sim, *ukf_ptr, h);
+  const ProbabilityRisk model(Params(cost_spec(h)), ProbabilityRisk::Use::cost);
+  std::vector<RiskMap> maps(forecasts.size());
+  for (size_t k = 0; k < maps.size(); ++k) model.build(sim.grid(), forecasts[k], maps[k]);
+  std::unique_ptr<Planner> planner;
+  switch (state.range(1)) {
+    case 0: planner = std::make_unique<SpaceTimeAStar>(); break;
+    case 1: planner = std::make_unique<Sipp>(); break;
+    case 2: planner = std::make_unique<RiskBounded>(0.05, RiskBounded::Form::boole); break;
+    default: planner = std::make_unique<AStar>(); break;
+  }
+  PlanResult plan;
+  long long expansions = 0, found = 0;
+  size_t k = 0;
+  for (auto _ : state) {
+    planner->solve({kStart, kGoal, 0}, maps[k], {}, plan);
+    expansions += plan.stats.expansions;
+    found += plan.status == PlanStatus::found;
+    k = (k + 1) % maps.size();
+  }
+  plan_counters(state, expansions, found);
+}
+BENCHMARK(BM_PlanRisk)->Args({5, 0})->Args({5, 1})->Args({5, 2})->Args({5, 3})->Unit(benchmark::kMillisecond);
 
 void BM_SnapshotRiskBuild(benchmark::State& state) {
   Sim sim;

@@ -168,7 +168,7 @@ INSTANTIATE_TEST_SUITE_P(Registered, PlannerContract, ::testing::ValuesIn(foresi
 
 TEST(PlannerContractSuite, RunsAgainstEveryPlanner) {
   const auto names = foresight::testing::planner_names();
-  for (const char* n : {"astar", "spacetime_astar", "sipp", "dstar_lite"})
+  for (const char* n : {"astar", "spacetime_astar", "sipp", "dstar_lite", "risk_bounded"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
 }
 
