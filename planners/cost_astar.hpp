@@ -1,5 +1,6 @@
-// A* with the risk cost (Greytak & Hover, ICRA 2009, add an analytic
-// collision-risk cost to A*'s path length; doi:10.1109/ROBOT.2009.5152513).
+// A* with the risk cost (Greytak & Hover, "Motion planning with an analytic
+// risk cost for holonomic vehicles", IEEE CDC 2009, add an analytic
+// collision-risk cost to A*'s path length).
 //
 // The search AStar (planners/astar.hpp) hands over to when the RiskMap
 // carries a risk cost (RiskMap::has_cost(), the risk_cost model): the same

@@ -24,8 +24,8 @@
 // another (g1 <= g2 and r1 <= r2); a label whose r exceeds the budget is
 // dropped; labels are popped by f = g + h (ties: larger g, then smaller
 // risk, then the older label): label-setting search with dominance for the
-// resource-constrained shortest path (Martins, EJOR 16(2), 1984; the
-// A*-guided form is Hansen's multi-criteria A*). The first goal label
+// resource-constrained shortest path (Martins, EJOR 16(2), 1984; guided by
+// a heuristic as in multiobjective A*, Stewart & White, J. ACM 38(4), 1991). The first goal label
 // popped is the cheapest path within the budget: a path whose prefix label
 // was dropped as dominated is matched, at no more cost and risk, by the
 // dominating prefix. Memory: labels and per-state heads stamped per call,

@@ -42,9 +42,9 @@
 //             -log P(no collision) under independence) or lambda * p
 //             ("linear": lambda times the expected number of collisions)
 //             per tick the robot spends in a cell, after Greytak & Hover,
-//             "Analytic error variance predictions for planar vehicles",
-//             ICRA 2009 (doi:10.1109/ROBOT.2009.5152513), whose A* adds an
-//             analytic collision-risk cost to the path length. Typ. lambda
+//             "Motion planning with an analytic risk cost for holonomic
+//             vehicles", IEEE CDC 2009, whose A* adds an analytic
+//             collision-risk cost to the path length. Typ. lambda
 //             5-100 (cells of detour worth one certain collision).
 // Both: horizon H (typ. 5-20), truncation (mass a stamped cell may miss,
 // typ. 1e-4), extent (obstacle half-width e, cells, default 0 = a point),
