@@ -8,7 +8,7 @@ add_library(foresight_experiments
   rows.cpp version.cpp
   spec/plugins.cpp spec/spec.cpp
   episode/trial.cpp episode/episode.cpp
-  results/recorder.cpp results/results_io.cpp
+  results/sqlite.cpp results/recorder.cpp results/episode_store.cpp results/results_io.cpp
   run/run.cpp
   analysis/statistics.cpp analysis/summary.cpp analysis/baseline.cpp
   report/plot.cpp report/report.cpp report/render.cpp

@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "experiments/analysis/baseline.hpp"
 #include "experiments/episode/episode.hpp"
+#include "experiments/results/episode_store.hpp"
 #include "experiments/spec/plugins.hpp"
 #include "experiments/results/recorder.hpp"
 #include "experiments/report/report.hpp"

@@ -4,10 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include <sqlite3.h>
 #include <zlib.h>
 
-#include "core/error.hpp"
 #include "experiments/rows.hpp"
 
 namespace foresight::experiments {
@@ -91,14 +89,6 @@ void tick_text(Writer& w, const TraceTick& t, bool full) {
   w.out += '}';
 }
 
-struct Db {
-  sqlite3* db = nullptr;
-  ~Db() { sqlite3_close(db); }
-};
-struct Stmt {
-  sqlite3_stmt* st = nullptr;
-  ~Stmt() { sqlite3_finalize(st); }
-};
 }  // namespace
 
 std::string episode_text(const EpisodeTrace& e, const TrialResult& r) {
@@ -158,76 +148,6 @@ std::string inflate_text(const std::string& data) {
   inflateEnd(&zs);
   if (rc != Z_STREAM_END) throw std::runtime_error("zlib: corrupt or truncated episode data");
   return out;
-}
-
-void store_episode(const std::string& path, const EpisodeKey& key, const std::string& episode) {
-  Db d;
-  if (sqlite3_open_v2(path.c_str(), &d.db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK)
-    throw InputError(path, "cannot open the results database for writing");
-  sqlite3_busy_timeout(d.db, 10000);
-  char* err = nullptr;
-  if (sqlite3_exec(d.db,
-                   "CREATE TABLE IF NOT EXISTS episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL,"
-                   " method INTEGER NOT NULL, format TEXT, data BLOB, PRIMARY KEY (config, trial, method))",
-                   nullptr, nullptr, &err) != SQLITE_OK) {
-    const std::string msg = err ? err : "?";
-    sqlite3_free(err);
-    throw InputError(path, "cannot create the episodes table: " + msg);
-  }
-  Stmt s;
-  sqlite3_prepare_v2(d.db, "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)", -1, &s.st, nullptr);
-  const std::string blob = deflate_text(episode);
-  sqlite3_bind_int(s.st, 1, key.config);
-  sqlite3_bind_int(s.st, 2, key.trial);
-  sqlite3_bind_int(s.st, 3, key.method);
-  sqlite3_bind_text(s.st, 4, kEpisodeFormat, -1, SQLITE_STATIC);
-  sqlite3_bind_blob(s.st, 5, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
-  if (sqlite3_step(s.st) != SQLITE_DONE)
-    throw InputError(path, std::string("cannot store the episode: ") + sqlite3_errmsg(d.db));
-}
-
-std::vector<EpisodeKey> list_episodes(const std::string& path) {
-  Db d;
-  std::vector<EpisodeKey> keys;
-  if (sqlite3_open_v2(path.c_str(), &d.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-    throw InputError(path, "cannot open the results database");
-  Stmt s;
-  if (sqlite3_prepare_v2(d.db, "SELECT config, trial, method FROM episodes ORDER BY config, trial, method",
-                         -1, &s.st, nullptr) != SQLITE_OK)
-    return keys;  // a database without recorded episodes
-  while (sqlite3_step(s.st) == SQLITE_ROW)
-    keys.push_back({sqlite3_column_int(s.st, 0), sqlite3_column_int(s.st, 1), sqlite3_column_int(s.st, 2)});
-  return keys;
-}
-
-std::optional<json> load_episode(const std::string& path, const EpisodeKey& key) {
-  Db d;
-  if (sqlite3_open_v2(path.c_str(), &d.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-    throw InputError(path, "cannot open the results database");
-  Stmt s;
-  if (sqlite3_prepare_v2(d.db, "SELECT format, data FROM episodes WHERE config = ? AND trial = ? AND method = ?",
-                         -1, &s.st, nullptr) != SQLITE_OK)
-    return std::nullopt;
-  sqlite3_bind_int(s.st, 1, key.config);
-  sqlite3_bind_int(s.st, 2, key.trial);
-  sqlite3_bind_int(s.st, 3, key.method);
-  if (sqlite3_step(s.st) != SQLITE_ROW) return std::nullopt;
-  const unsigned char* f = sqlite3_column_text(s.st, 0);
-  const std::string format = f ? reinterpret_cast<const char*>(f) : "";
-  const std::string where = path + ": episode (config " + std::to_string(key.config) + ", trial " +
-                            std::to_string(key.trial) + ", method " + std::to_string(key.method) + ")";
-  if (format != kEpisodeFormat) throw InputError(where, "unknown episode format '" + format + "'");
-  const char* blob = static_cast<const char*>(sqlite3_column_blob(s.st, 1));
-  const std::string data(blob ? blob : "", static_cast<size_t>(sqlite3_column_bytes(s.st, 1)));
-  std::string text;
-  try {
-    text = inflate_text(data);
-  } catch (const std::exception& e) {
-    throw InputError(where, e.what());
-  }
-  json j = json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) throw InputError(where, "the episode is not a JSON object");
-  return j;
 }
 
 }  // namespace foresight::experiments

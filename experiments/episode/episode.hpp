@@ -4,12 +4,12 @@
 // run_trial fills an EpisodeTrace when given one (nothing is allocated or
 // copied when it is not). A trace is stored in the results database's
 // `episodes(config, trial, method, format, data)` table as format
-// "json-zlib-1": the JSON of episode_json(), zlib-compressed (RFC 1950).
+// "json-zlib-1": the JSON of episode_json(), zlib-compressed (RFC 1950)
+// (experiments/results/episode_store.hpp).
 // Coordinates are cells (x the column, y the row, DESIGN.md §3), rounded to
 // 1/100 cell; covariances to 1/1000 cell².
 #pragma once
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,20 +52,5 @@ json episode_json(const EpisodeTrace& e, const TrialResult& r);
 /// zlib compression of `text` (level 1: recording speed over size) and back. inflate throws std::runtime_error on corrupt data.
 std::string deflate_text(const std::string& text);
 std::string inflate_text(const std::string& data);
-
-/// A stored episode's key.
-struct EpisodeKey {
-  int config = 0, trial = 0, method = 0;
-};
-
-/// Writes (or replaces) one episode in the results database `db` (creating
-/// the episodes table if it is missing). Throws InputError.
-void store_episode(const std::string& db, const EpisodeKey& key, const std::string& episode_text);
-
-/// Every stored episode key of `db`, ordered; empty when there is no episodes table.
-std::vector<EpisodeKey> list_episodes(const std::string& db);
-
-/// One stored episode, decompressed, or nullopt. Throws InputError on a corrupt row.
-std::optional<json> load_episode(const std::string& db, const EpisodeKey& key);
 
 }  // namespace foresight::experiments

@@ -1,7 +1,5 @@
 #include "experiments/report/report.hpp"
 
-#include <sqlite3.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -12,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "experiments/episode/episode.hpp"
+#include "experiments/results/episode_store.hpp"
 #include "experiments/spec/spec.hpp"
 
 namespace fs = std::filesystem;

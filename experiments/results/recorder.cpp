@@ -7,10 +7,9 @@
 #include <ctime>
 #include <stdexcept>
 
-#include <sqlite3.h>
-
 #include "core/error.hpp"
 #include "experiments/episode/episode.hpp"
+#include "experiments/results/sqlite.hpp"
 
 namespace foresight::experiments {
 
@@ -41,8 +40,6 @@ CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, 
 CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL, windows INTEGER,
   ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER,
   PRIMARY KEY (scene, filter));
-CREATE TABLE episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
-  format TEXT, data BLOB, PRIMARY KEY (config, trial, method));
 )sql";
 
 RecordHeader header_of(const ExperimentSpec& spec, const std::string& shard) {  // digest: spec.digest
@@ -69,15 +66,6 @@ std::string now_iso() {
 }
 }  // namespace
 
-void Recorder::exec(const char* sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string msg = err ? err : "unknown error";
-    sqlite3_free(err);
-    throw std::runtime_error("sqlite: " + msg);
-  }
-}
-
 void RecordHeader::set_digest() {
   json all = json::array();
   for (const auto& c : configs) all.push_back(c.resolved);
@@ -90,296 +78,209 @@ Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const st
 
 Recorder::Recorder(const std::string& path, Append) {
   (void)read_recorded_run(path);  // a foresight database, or an InputError naming it
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, nullptr) !=
-      SQLITE_OK) {
-    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
-    sqlite3_close(db_);
-    db_ = nullptr;
-    throw InputError(path, "cannot open the results database: " + msg);
-  }
-  exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
+  db_ = std::make_unique<sqlite::Database>(path, sqlite::Database::Mode::read_write,
+                                           "cannot open the results database");
+  db_->exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
   prepare_inserts();
 }
 
 void Recorder::prepare_inserts() {
-  sqlite3_prepare_v2(db_,
-                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                     -1, &insert_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
-                     &insert_tracking_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
-                     &insert_pedestrians_, nullptr);
+  auto prepare = [&](const char* sql) { return std::make_unique<sqlite::Statement>(db_->get(), sql); };
+  insert_ = prepare("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  insert_tracking_ = prepare("INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  insert_pedestrians_ = prepare("INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
   // A database resumed from before episodes were recorded lacks their table.
-  exec("CREATE TABLE IF NOT EXISTS episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, "
-       "method INTEGER NOT NULL, format TEXT, data BLOB, PRIMARY KEY (config, trial, method))");
-  sqlite3_prepare_v2(db_, "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)", -1, &insert_episode_,
-                     nullptr);
+  sqlite::create_episodes_table(*db_);
+  insert_episode_ = prepare("INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)");
 }
 
 Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) {
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
-    std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
-    sqlite3_close(db_);
-    db_ = nullptr;
-    throw InputError(path, "cannot create the results database: " + msg);
-  }
+  db_ = std::make_unique<sqlite::Database>(path, sqlite::Database::Mode::create,
+                                           "cannot create the results database");
   // The PRAGMAs first (they cannot run inside a transaction), then the tables
   // and the description in one transaction: a crash leaves all or nothing.
   const char* tables = std::strstr(kSchema, "CREATE");
-  exec(std::string(kSchema, tables).c_str());
-  exec("BEGIN");
-  exec(tables);
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(db_,
-                     "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,
-                     nullptr);
-  const std::string spec_json = spec.source.dump();
-  const std::string version = version_string(), host = host_string(), started = now_iso();
-  sqlite3_bind_text(st, 1, spec.name.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 2, spec.file.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_int64(st, 3, static_cast<sqlite3_int64>(spec.seed));
-  sqlite3_bind_int(st, 4, spec.trials);
-  sqlite3_bind_text(st, 5, spec.digest.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 6, spec_json.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 7, version.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 8, host.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 9, started.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 10, command.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st, 11, spec.shard.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_step(st);
-  sqlite3_finalize(st);
-  sqlite3_prepare_v2(db_, "INSERT INTO configs VALUES (?, ?, ?, ?)", -1, &st, nullptr);
-  for (const auto& c : spec.configs) {
-    const std::string o = c.overrides.dump(), r = c.resolved.dump();
-    sqlite3_bind_int(st, 1, c.index);
-    sqlite3_bind_text(st, 2, c.label.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 3, o.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st, 4, r.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_step(st);
-    sqlite3_reset(st);
+  db_->exec(std::string(kSchema, tables));
+  db_->exec("BEGIN");
+  db_->exec(tables);
+  sqlite::create_episodes_table(*db_);
+  {
+    sqlite::Statement st = db_->prepare("INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+    st.bind_text(1, spec.name);
+    st.bind_text(2, spec.file);
+    st.bind(3, spec.seed);
+    st.bind(4, spec.trials);
+    st.bind_text(5, spec.digest);
+    st.bind_text(6, spec.source.dump());
+    st.bind_text(7, version_string());
+    st.bind_text(8, host_string());
+    st.bind_text(9, now_iso());
+    st.bind_text(10, command);
+    st.bind_text(11, spec.shard);
+    st.run();
   }
-  sqlite3_finalize(st);
-  sqlite3_prepare_v2(db_, "INSERT INTO methods VALUES (?, ?)", -1, &st, nullptr);
-  for (size_t m = 0; m < spec.methods.size(); ++m) {
-    sqlite3_bind_int(st, 1, static_cast<int>(m));
-    sqlite3_bind_text(st, 2, spec.methods[m].c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_step(st);
-    sqlite3_reset(st);
+  {
+    sqlite::Statement st = db_->prepare("INSERT INTO configs VALUES (?, ?, ?, ?)");
+    for (const auto& c : spec.configs) {
+      st.bind(1, c.index);
+      st.bind_text(2, c.label);
+      st.bind_text(3, c.overrides.dump());
+      st.bind_text(4, c.resolved.dump());
+      st.run();
+    }
   }
-  sqlite3_finalize(st);
-  exec("COMMIT");
+  {
+    sqlite::Statement st = db_->prepare("INSERT INTO methods VALUES (?, ?)");
+    for (size_t m = 0; m < spec.methods.size(); ++m) {
+      st.bind(1, static_cast<int>(m));
+      st.bind_text(2, spec.methods[m]);
+      st.run();
+    }
+  }
+  db_->exec("COMMIT");
   prepare_inserts();
 }
 
 void Recorder::add_episode(int config, int trial, int method, const std::string& episode_text) {
   const std::string blob = deflate_text(episode_text);  // outside the lock
   std::lock_guard<std::mutex> lock(mutex_);
-  sqlite3_stmt* st = insert_episode_;
-  sqlite3_bind_int(st, 1, config);
-  sqlite3_bind_int(st, 2, trial);
-  sqlite3_bind_int(st, 3, method);
-  sqlite3_bind_text(st, 4, kEpisodeFormat, -1, SQLITE_STATIC);
-  sqlite3_bind_blob(st, 5, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
-  finish(st);
+  sqlite::Statement& st = *insert_episode_;
+  st.bind(1, config);
+  st.bind(2, trial);
+  st.bind(3, method);
+  st.bind_static_text(4, kEpisodeFormat);
+  st.bind_blob(5, blob.data(), blob.size());
+  st.run();
 }
 
-Recorder::~Recorder() {
-  sqlite3_finalize(insert_);
-  sqlite3_finalize(insert_tracking_);
-  sqlite3_finalize(insert_pedestrians_);
-  sqlite3_finalize(insert_episode_);
-  if (db_) sqlite3_close(db_);
-}
+Recorder::~Recorder() = default;
 
 void Recorder::add(const TrialResult& r) {
   std::lock_guard<std::mutex> lock(mutex_);
-  sqlite3_stmt* st = insert_;
+  sqlite::Statement& st = *insert_;
   int k = 1;
-  auto real = [&](double v) {
-    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
-    else sqlite3_bind_null(st, k++);
-  };
-  sqlite3_bind_int(st, k++, r.config);
-  sqlite3_bind_int(st, k++, r.trial);
-  sqlite3_bind_int(st, k++, r.method);
-  sqlite3_bind_int64(st, k++, static_cast<sqlite3_int64>(r.seed));
-  sqlite3_bind_int(st, k++, r.success ? 1 : 0);
-  if (r.success) sqlite3_bind_null(st, k++);
-  else sqlite3_bind_text(st, k++, r.failure.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_int(st, k++, r.ticks);
-  real(r.path_length);
-  sqlite3_bind_int64(st, k++, r.plans);
-  real(r.planning_time_ms_total);
-  real(r.planning_time_ms_median);
-  sqlite3_bind_int64(st, k++, r.expansions_total);
-  real(r.estimation_time_ms);
-  real(r.risk_time_ms);
-  real(r.tracking_rmse);
-  real(r.min_clearance);
-  sqlite3_bind_int64(st, k++, r.filter_faults);
-  sqlite3_bind_int64(st, k++, r.measurements_rejected);
-  sqlite3_bind_blob(st, k++, r.plan_times_ms.data(),
-                    static_cast<int>(r.plan_times_ms.size() * sizeof(float)), SQLITE_TRANSIENT);
-  finish(st);
+  st.bind(k++, r.config);
+  st.bind(k++, r.trial);
+  st.bind(k++, r.method);
+  st.bind(k++, r.seed);
+  st.bind(k++, r.success ? 1 : 0);
+  if (r.success) st.bind_null(k++);
+  else st.bind_text(k++, r.failure);
+  st.bind(k++, r.ticks);
+  st.bind_real(k++, r.path_length);
+  st.bind(k++, r.plans);
+  st.bind_real(k++, r.planning_time_ms_total);
+  st.bind_real(k++, r.planning_time_ms_median);
+  st.bind(k++, r.expansions_total);
+  st.bind_real(k++, r.estimation_time_ms);
+  st.bind_real(k++, r.risk_time_ms);
+  st.bind_real(k++, r.tracking_rmse);
+  st.bind_real(k++, r.min_clearance);
+  st.bind(k++, r.filter_faults);
+  st.bind(k++, r.measurements_rejected);
+  st.bind_blob(k++, r.plan_times_ms.data(), r.plan_times_ms.size() * sizeof(float));
+  st.run();
 }
 
 void Recorder::add(const PedestrianScore& r) {
   std::lock_guard<std::mutex> lock(mutex_);
-  sqlite3_stmt* st = insert_pedestrians_;
+  sqlite::Statement& st = *insert_pedestrians_;
   int k = 1;
-  sqlite3_bind_int(st, k++, r.scene);
-  sqlite3_bind_int(st, k++, r.filter);
-  sqlite3_bind_int64(st, k++, r.windows);
-  for (double v : {r.ade, r.fde, r.ade_half, r.fde_half}) {
-    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
-    else sqlite3_bind_null(st, k++);
-  }
-  sqlite3_bind_int64(st, k++, r.faults);
-  finish(st);
-}
-
-void Recorder::finish(sqlite3_stmt* st) {
-  const int rc = sqlite3_step(st);
-  sqlite3_reset(st);
-  sqlite3_clear_bindings(st);
-  if (rc != SQLITE_DONE) throw std::runtime_error(std::string("sqlite insert: ") + sqlite3_errmsg(db_));
+  st.bind(k++, r.scene);
+  st.bind(k++, r.filter);
+  st.bind(k++, r.windows);
+  for (double v : {r.ade, r.fde, r.ade_half, r.fde_half}) st.bind_real(k++, v);
+  st.bind(k++, r.faults);
+  st.run();
 }
 
 void Recorder::add(const TrackingRun& r) {
   std::lock_guard<std::mutex> lock(mutex_);
-  sqlite3_stmt* st = insert_tracking_;
+  sqlite::Statement& st = *insert_tracking_;
   int k = 1;
-  auto real = [&](double v) {
-    if (std::isfinite(v)) sqlite3_bind_double(st, k++, v);
-    else sqlite3_bind_null(st, k++);
-  };
-  sqlite3_bind_int(st, k++, r.scenario);
-  sqlite3_bind_int(st, k++, r.filter);
-  sqlite3_bind_int(st, k++, r.run);
-  for (double v : {r.rmse, r.pred1, r.pred5, r.pred10, r.nees, r.nees_in_band, r.step_us}) real(v);
-  sqlite3_bind_int(st, k++, r.diverged ? 1 : 0);
-  sqlite3_bind_int64(st, k++, r.faults);
-  finish(st);
+  st.bind(k++, r.scenario);
+  st.bind(k++, r.filter);
+  st.bind(k++, r.run);
+  for (double v : {r.rmse, r.pred1, r.pred5, r.pred10, r.nees, r.nees_in_band, r.step_us}) st.bind_real(k++, v);
+  st.bind(k++, r.diverged ? 1 : 0);
+  st.bind(k++, r.faults);
+  st.run();
 }
 
 RecordedRun read_recorded_run(const std::string& path) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    sqlite3_close(db);
-    throw InputError(path, "cannot open the results database");
-  }
+  sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open the results database", false);
   RecordedRun run;
-  sqlite3_stmt* st = nullptr;
   bool found = false;
   // Databases written before the shard column read as whole runs.
-  if ((sqlite3_prepare_v2(db, "SELECT name, digest, shard, seed, trials FROM experiment WHERE id = 1", -1,
-                          &st, nullptr) == SQLITE_OK ||
-       sqlite3_prepare_v2(db, "SELECT name, digest, '', seed, trials FROM experiment WHERE id = 1", -1, &st,
-                          nullptr) == SQLITE_OK) &&
-      sqlite3_step(st) == SQLITE_ROW) {
-    auto text = [&](int c) {
-      const unsigned char* t = sqlite3_column_text(st, c);
-      return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
-    };
-    run.name = text(0);
-    run.digest = text(1);
-    run.shard = text(2);
-    run.seed = static_cast<std::uint64_t>(sqlite3_column_int64(st, 3));
-    run.trials = sqlite3_column_int(st, 4);
+  auto st = db.try_prepare("SELECT name, digest, shard, seed, trials FROM experiment WHERE id = 1");
+  if (!st) st = db.try_prepare("SELECT name, digest, '', seed, trials FROM experiment WHERE id = 1");
+  if (st && st->row()) {
+    run.name = st->text(0);
+    run.digest = st->text(1);
+    run.shard = st->text(2);
+    run.seed = static_cast<std::uint64_t>(st->int64(3));
+    run.trials = st->integer(4);
     found = true;
   }
-  std::string msg = sqlite3_errmsg(db);
-  sqlite3_finalize(st);
-  st = nullptr;
-  if (found && sqlite3_prepare_v2(db, "SELECT config, trial, method FROM trials ORDER BY 1, 2, 3", -1, &st,
-                                  nullptr) == SQLITE_OK) {
-    while (sqlite3_step(st) == SQLITE_ROW)
-      run.rows.push_back({sqlite3_column_int(st, 0), sqlite3_column_int(st, 1), sqlite3_column_int(st, 2)});
+  std::string msg = db.error();
+  st.reset();
+  if (found && (st = db.try_prepare("SELECT config, trial, method FROM trials ORDER BY 1, 2, 3"))) {
+    while (st->row()) run.rows.push_back({st->integer(0), st->integer(1), st->integer(2)});
   } else {
     found = false;
-    msg = sqlite3_errmsg(db);
+    msg = db.error();
   }
-  sqlite3_finalize(st);
-  sqlite3_close(db);
   if (!found) throw InputError(path, "not a foresight results database (" + msg + ")");
   return run;
 }
 
 std::vector<TrialResult> read_trials(const std::string& path) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    sqlite3_close(db);
-    throw InputError(path, "cannot open the results database");
-  }
-  sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v2(db, "SELECT * FROM trials ORDER BY config, trial, method", -1, &st,
-                         nullptr) != SQLITE_OK) {
-    std::string msg = sqlite3_errmsg(db);
-    sqlite3_close(db);
-    throw InputError(path, "not a foresight results database: " + msg);
-  }
+  sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open the results database", false);
+  auto st = db.try_prepare("SELECT * FROM trials ORDER BY config, trial, method");
+  if (!st) throw InputError(path, "not a foresight results database: " + db.error());
   std::vector<TrialResult> out;
-  while (sqlite3_step(st) == SQLITE_ROW) {
+  while (st->row()) {
     TrialResult r;
     int k = 0;
-    auto real = [&]() {
-      const int c = k++;
-      return sqlite3_column_type(st, c) == SQLITE_NULL ? std::nan("") : sqlite3_column_double(st, c);
-    };
-    r.config = sqlite3_column_int(st, k++);
-    r.trial = sqlite3_column_int(st, k++);
-    r.method = sqlite3_column_int(st, k++);
-    r.seed = static_cast<std::uint64_t>(sqlite3_column_int64(st, k++));
-    r.success = sqlite3_column_int(st, k++) != 0;
-    const unsigned char* f = sqlite3_column_text(st, k++);
-    r.failure = f ? reinterpret_cast<const char*>(f) : "";
-    r.ticks = sqlite3_column_int(st, k++);
-    r.path_length = real();
-    r.plans = sqlite3_column_int64(st, k++);
-    r.planning_time_ms_total = real();
-    r.planning_time_ms_median = real();
-    r.expansions_total = sqlite3_column_int64(st, k++);
-    r.estimation_time_ms = real();
-    r.risk_time_ms = real();
-    r.tracking_rmse = real();
-    r.min_clearance = real();
-    r.filter_faults = sqlite3_column_int64(st, k++);
-    r.measurements_rejected = sqlite3_column_int64(st, k++);
-    const void* blob = sqlite3_column_blob(st, k);
-    const int bytes = sqlite3_column_bytes(st, k++);
-    r.plan_times_ms.resize(static_cast<size_t>(bytes) / sizeof(float));
-    if (bytes > 0) std::memcpy(r.plan_times_ms.data(), blob, r.plan_times_ms.size() * sizeof(float));
+    r.config = st->integer(k++);
+    r.trial = st->integer(k++);
+    r.method = st->integer(k++);
+    r.seed = static_cast<std::uint64_t>(st->int64(k++));
+    r.success = st->integer(k++) != 0;
+    r.failure = st->text(k++);
+    r.ticks = st->integer(k++);
+    r.path_length = st->real(k++);
+    r.plans = st->int64(k++);
+    r.planning_time_ms_total = st->real(k++);
+    r.planning_time_ms_median = st->real(k++);
+    r.expansions_total = st->int64(k++);
+    r.estimation_time_ms = st->real(k++);
+    r.risk_time_ms = st->real(k++);
+    r.tracking_rmse = st->real(k++);
+    r.min_clearance = st->real(k++);
+    r.filter_faults = st->int64(k++);
+    r.measurements_rejected = st->int64(k++);
+    const std::string blob = st->blob(k++);
+    r.plan_times_ms.resize(blob.size() / sizeof(float));
+    if (!blob.empty()) std::memcpy(r.plan_times_ms.data(), blob.data(), r.plan_times_ms.size() * sizeof(float));
     out.push_back(std::move(r));
   }
-  sqlite3_finalize(st);
-  sqlite3_close(db);
   return out;
 }
 
 ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& plugins) {
-  sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    sqlite3_close(db);
-    throw InputError(path, "cannot open the results database");
-  }
-  sqlite3_stmt* st = nullptr;
   std::string file, source, digest;
   bool found = false;
-  if (sqlite3_prepare_v2(db, "SELECT file, spec_json, digest FROM experiment WHERE id = 1", -1, &st,
-                         nullptr) == SQLITE_OK &&
-      sqlite3_step(st) == SQLITE_ROW) {
-    auto text = [&](int c) {
-      const unsigned char* t = sqlite3_column_text(st, c);
-      return t ? std::string(reinterpret_cast<const char*>(t)) : std::string();
-    };
-    file = text(0);
-    source = text(1);
-    digest = text(2);
-    found = true;
+  {
+    sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open the results database", false);
+    auto st = db.try_prepare("SELECT file, spec_json, digest FROM experiment WHERE id = 1");
+    if (st && st->row()) {
+      file = st->text(0);
+      source = st->text(1);
+      digest = st->text(2);
+      found = true;
+    }
   }
-  sqlite3_finalize(st);
-  sqlite3_close(db);
   if (!found) throw InputError(path, "not a foresight results database (no experiment row)");
   json doc = json::parse(source, nullptr, false);
   if (doc.is_discarded() || !doc.is_object())

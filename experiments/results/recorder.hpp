@@ -23,19 +23,21 @@
 // The schema and the experiment's description are one transaction too.
 #pragma once
 
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "experiments/rows.hpp"
 #include "experiments/spec/spec.hpp"
-#include "experiments/rows.hpp"
-#include "experiments/rows.hpp"
 #include "experiments/version.hpp"
 
-struct sqlite3;
-struct sqlite3_stmt;
-
 namespace foresight::experiments {
+
+namespace sqlite {
+class Database;
+class Statement;
+}  // namespace sqlite
 
 /// What the experiment table and the configs and methods tables hold.
 struct RecordHeader {
@@ -76,14 +78,10 @@ class Recorder {
   void add_episode(int config, int trial, int method, const std::string& episode_text);
 
  private:
-  void exec(const char* sql);
   void prepare_inserts();
-  void finish(sqlite3_stmt* st);  // steps, resets, throws on failure
-  sqlite3* db_ = nullptr;
-  sqlite3_stmt* insert_ = nullptr;
-  sqlite3_stmt* insert_tracking_ = nullptr;
-  sqlite3_stmt* insert_pedestrians_ = nullptr;
-  sqlite3_stmt* insert_episode_ = nullptr;
+  // Declared before the statements: they are finalised before it closes.
+  std::unique_ptr<sqlite::Database> db_;
+  std::unique_ptr<sqlite::Statement> insert_, insert_tracking_, insert_pedestrians_, insert_episode_;
   std::mutex mutex_;
 };
 

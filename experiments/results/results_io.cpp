@@ -14,55 +14,13 @@
 #include <sqlite3.h>
 
 #include "core/error.hpp"
+#include "experiments/results/sqlite.hpp"
 
 namespace foresight::experiments {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-// A database connection that closes itself.
-struct Db {
-  sqlite3* db = nullptr;
-  std::string path;
-  Db(const std::string& p, int flags) : path(p) {
-    if (sqlite3_open_v2(p.c_str(), &db, flags, nullptr) != SQLITE_OK) {
-      const std::string msg = db ? sqlite3_errmsg(db) : "cannot open";
-      sqlite3_close(db);
-      db = nullptr;
-      throw InputError(p, "cannot open: " + msg);
-    }
-  }
-  ~Db() { sqlite3_close(db); }
-  Db(const Db&) = delete;
-  Db& operator=(const Db&) = delete;
-  // Runs `sql`; a failure is an InputError naming `blame`.
-  void exec(const std::string& sql, const std::string& blame, const std::string& what) {
-    char* err = nullptr;
-    if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-      const std::string msg = err ? err : "unknown error";
-      sqlite3_free(err);
-      throw InputError(blame, what + ": " + msg);
-    }
-  }
-};
-
-// A prepared statement that finalises itself.
-struct Stmt {
-  sqlite3_stmt* st = nullptr;
-  Stmt(sqlite3* db, const std::string& sql) {
-    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK)
-      throw std::runtime_error("sqlite: " + std::string(sqlite3_errmsg(db)) + " in " + sql);
-  }
-  ~Stmt() { sqlite3_finalize(st); }
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-  bool row() { return sqlite3_step(st) == SQLITE_ROW; }
-  std::string text(int c) const {
-    const unsigned char* t = sqlite3_column_text(st, c);
-    return t ? reinterpret_cast<const char*>(t) : "";
-  }
-};
 
 std::string quote_id(const std::string& name) {
   std::string q = "\"";
@@ -77,19 +35,19 @@ std::string quote_text(const std::string& s) {
 }
 
 // Tables of schema `schema` ("main" or an attached name): name -> CREATE statement.
-std::map<std::string, std::string> tables_of(sqlite3* db, const std::string& schema) {
+std::map<std::string, std::string> tables_of(sqlite::Database& db, const std::string& schema) {
   std::map<std::string, std::string> out;
-  Stmt st(db, "SELECT name, sql FROM " + schema +
+  sqlite::Statement st = db.prepare("SELECT name, sql FROM " + schema +
                   ".sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'");
   while (st.row()) out[st.text(0)] = st.text(1);
   return out;
 }
 
 // Columns of a table: (name, declared type), in order.
-std::vector<std::pair<std::string, std::string>> columns_of(sqlite3* db, const std::string& schema,
+std::vector<std::pair<std::string, std::string>> columns_of(sqlite::Database& db, const std::string& schema,
                                                             const std::string& table) {
   std::vector<std::pair<std::string, std::string>> out;
-  Stmt st(db, "PRAGMA " + schema + ".table_info(" + quote_id(table) + ")");
+  sqlite::Statement st = db.prepare("PRAGMA " + schema + ".table_info(" + quote_id(table) + ")");
   while (st.row()) out.emplace_back(st.text(1), st.text(2));
   return out;
 }
@@ -160,22 +118,22 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
   fs::remove(tmp, ec);
   try {
     {
-      Db db(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI);  // inputs attach read-only
+      sqlite::Database db(tmp, sqlite::Database::Mode::create, "cannot open");  // inputs attach read-only (URIs)
       db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;", tmp, "cannot write");
       std::string shards;
       for (size_t i = 0; i < inputs.size(); ++i) {
         const std::string& in = inputs[i];
         db.exec("ATTACH DATABASE " + quote_text(read_only_uri(in)) + " AS src", in, "cannot read");
         db.exec("BEGIN", tmp, "cannot write");
-        const auto have = tables_of(db.db, "main");
-        for (const auto& [table, sql] : tables_of(db.db, "src")) {
+        const auto have = tables_of(db, "main");
+        for (const auto& [table, sql] : tables_of(db, "src")) {
           if (i > 0 && is_header_table(table)) continue;
           if (!have.count(table)) {
             db.exec(sql, in, "cannot copy the schema of table " + table);
           } else {
             // A column only this input has is added to the output's table.
-            const auto mine = columns_of(db.db, "main", table);
-            for (const auto& column : columns_of(db.db, "src", table)) {
+            const auto mine = columns_of(db, "main", table);
+            for (const auto& column : columns_of(db, "src", table)) {
               const std::string& name = column.first;  // not a structured binding: clang 14 cannot capture one
               if (std::none_of(mine.begin(), mine.end(), [&](const auto& c) { return c.first == name; }))
                 db.exec("ALTER TABLE main." + quote_id(table) + " ADD COLUMN " + quote_id(name) + " " + column.second,
@@ -183,7 +141,7 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
             }
           }
           std::string cols;
-          for (const auto& c : columns_of(db.db, "src", table))
+          for (const auto& c : columns_of(db, "src", table))
             cols += (cols.empty() ? "" : ", ") + quote_id(c.first);
           db.exec("INSERT INTO main." + quote_id(table) + " (" + cols + ") SELECT " + cols + " FROM src." +
                       quote_id(table),
@@ -197,12 +155,12 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
       db.exec("ATTACH DATABASE " + quote_text(read_only_uri(inputs[0])) + " AS src", inputs[0], "cannot read");
       {
         std::vector<std::string> idx;
-        Stmt st(db.db, "SELECT sql FROM src.sqlite_master WHERE type = 'index' AND sql IS NOT NULL");
+        sqlite::Statement st = db.prepare("SELECT sql FROM src.sqlite_master WHERE type = 'index' AND sql IS NOT NULL");
         while (st.row()) idx.push_back(st.text(0));
         for (const auto& sql : idx) db.exec(sql, inputs[0], "cannot copy an index");
       }
       db.exec("DETACH DATABASE src", inputs[0], "cannot close");
-      const auto cols = columns_of(db.db, "main", "experiment");
+      const auto cols = columns_of(db, "main", "experiment");
       if (std::none_of(cols.begin(), cols.end(), [](const auto& c) { return c.first == "shard"; }))
         db.exec("ALTER TABLE experiment ADD COLUMN shard TEXT", tmp, "cannot write");
       db.exec("UPDATE experiment SET shard = " + quote_text("merged: " + shards), tmp, "cannot write");
@@ -290,17 +248,17 @@ std::string column_text(sqlite3_stmt* st, int c) {
 
 void export_csv(const std::string& path, const std::string& file) {
   (void)read_recorded_run(path);
-  Db db(path, SQLITE_OPEN_READONLY);
-  Stmt st(db.db,
+  sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open");
+  sqlite::Statement st = db.prepare(
           "SELECT t.*, c.label AS config_label, m.label AS method_label FROM trials t "
           "LEFT JOIN configs c ON c.config = t.config LEFT JOIN methods m ON m.method = t.method "
           "ORDER BY t.config, t.trial, t.method");
-  const int n = sqlite3_column_count(st.st);
+  const int n = st.columns();
   std::string text;
-  for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(sqlite3_column_name(st.st, c));
+  for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(st.column_name(c));
   text += "\r\n";
   while (st.row()) {
-    for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(column_text(st.st, c));
+    for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(column_text(st.get(), c));
     text += "\r\n";
   }
   write_text_atomic(file, text);
@@ -321,10 +279,10 @@ const std::vector<std::string> kOutcomes = {"success", "collision", "no_path", "
 
 std::vector<std::string> export_ompl(const std::string& path, const std::string& dir) {
   const RecordedRun run = read_recorded_run(path);
-  Db db(path, SQLITE_OPEN_READONLY);
+  sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open");
   std::string version, host, started;
   {
-    Stmt st(db.db, "SELECT version, host, started FROM experiment WHERE id = 1");
+    sqlite::Statement st = db.prepare("SELECT version, host, started FROM experiment WHERE id = 1");
     if (st.row()) version = st.text(0), host = st.text(1), started = st.text(2);
   }
   struct Config {
@@ -334,13 +292,13 @@ std::vector<std::string> export_ompl(const std::string& path, const std::string&
   };
   std::vector<Config> configs;
   {
-    Stmt st(db.db, "SELECT config, label, resolved_json FROM configs ORDER BY config");
+    sqlite::Statement st = db.prepare("SELECT config, label, resolved_json FROM configs ORDER BY config");
     while (st.row())
-      configs.push_back({sqlite3_column_int(st.st, 0), st.text(1), json::parse(st.text(2), nullptr, false)});
+      configs.push_back({st.integer(0), st.text(1), json::parse(st.text(2), nullptr, false)});
   }
   std::vector<std::string> methods;
   {
-    Stmt st(db.db, "SELECT label FROM methods ORDER BY method");
+    sqlite::Statement st = db.prepare("SELECT label FROM methods ORDER BY method");
     while (st.row()) methods.push_back(st.text(0));
   }
   const std::vector<TrialResult> rows = read_trials(path);

@@ -10,6 +10,7 @@
 
 #include "cli.hpp"
 #include "experiments/episode/episode.hpp"
+#include "experiments/results/episode_store.hpp"
 #include "experiments/report/plot.hpp"
 #include "experiments/spec/plugins.hpp"
 #include "experiments/results/recorder.hpp"
