@@ -1,7 +1,5 @@
 #include "experiments/report/report.hpp"
 
-#include <sqlite3.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -14,6 +12,7 @@
 #include "core/escape.hpp"
 #include "core/input.hpp"
 #include "experiments/episode/episode.hpp"
+#include "experiments/results/episode_store.hpp"
 #include "experiments/spec/spec.hpp"
 #include "experiments/results/integrity.hpp"
 

@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "experiments/episode/episode.hpp"
 #include "experiments/results/integrity.hpp"
+#include "experiments/results/sqlite.hpp"
 
 namespace foresight::experiments {
 
@@ -118,8 +119,7 @@ void Recorder::prepare_inserts() {
   sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
                      &insert_pedestrians_, nullptr);
   // A database resumed from before episodes were recorded lacks their table.
-  exec("CREATE TABLE IF NOT EXISTS episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, "
-       "method INTEGER NOT NULL, format TEXT, data BLOB, PRIMARY KEY (config, trial, method))");
+  exec(sqlite::episodes_table_sql());
   sqlite3_prepare_v2(db_, "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)", -1, &insert_episode_,
                      nullptr);
 }
