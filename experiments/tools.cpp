@@ -106,6 +106,11 @@ ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file,
   none.reset(0, 0, 0);
   planners::RiskMap risk;
   risk.reset(grid, 1, &none);
+  {
+    Stopwatch prep;
+    planner->prepare(risk);
+    rep.prepare_seconds = prep.elapsed_ms() / 1000.0;
+  }
   planners::PlanResult res;
   const planners::Termination unlimited{};
   if (every == 0) every = 1;
@@ -242,6 +247,7 @@ int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
                 {"mismatches", r.mismatches},
                 {"expansions", r.expansions},
                 {"time_s", r.seconds},
+                {"prepare_s", r.prepare_seconds},
                 {"queries_per_s", qps},
                 {"expansions_per_s", eps},
                 {"first_mismatches", list}};
@@ -254,6 +260,7 @@ int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
               << "mismatches: " << r.mismatches << "\n"
               << "expansions: " << r.expansions << "\n"
               << "time_s: " << fmt(r.seconds, 4) << "\n"
+              << "prepare_s: " << fmt(r.prepare_seconds, 4) << "\n"
               << "queries_per_s: " << fmt(qps, 4) << "\n"
               << "expansions_per_s: " << fmt(eps, 4) << "\n";
     for (const auto& m : r.first)

@@ -43,6 +43,7 @@ struct ScenReport {
   long long mismatches = 0;  // not found, or |cost - optimal| > tolerance
   long long expansions = 0;
   double seconds = 0.0;             // wall clock of all solve() calls
+  double prepare_seconds = 0.0;     // wall clock of Planner::prepare (JPS+'s tables), untimed above
   std::vector<ScenMismatch> first;  // the first few mismatches
 };
 

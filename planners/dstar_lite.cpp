@@ -174,7 +174,79 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   rhs_[static_cast<size_t>(goal_)] = 0.0;
   heap_insert(goal_, key_of(goal_));
   active_ = true;
+  fresh_ = true;
   ++restarts_;
+}
+
+size_t DStarLite::count_changes(const std::uint8_t* layer0) const {
+  const auto n = static_cast<size_t>(cells_);
+  const std::uint8_t* const seen = map_.data();
+  size_t changed = 0;
+  for (size_t w = 0; w < n; w += 8) {
+    const size_t len = std::min<size_t>(8, n - w);
+    std::uint64_t a = 0, b = 0;
+    std::memcpy(&a, seen + w, len);
+    std::memcpy(&b, layer0 + w, len);
+    if (a == b) continue;
+    for (size_t i = w; i < w + len; ++i) changed += seen[i] != layer0[i];
+  }
+  return changed;
+}
+
+bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
+                              long long& generated, const Stopwatch& clock) {
+  fresh_ = false;
+  heap_remove(goal_);  // restart() queued it; the lists take over
+  level_.clear();
+  next_level_.clear();
+  level_.push_back(goal_);
+  const int sx = start_ % width_, sy = start_ / width_;
+  auto h = [&](int c) { return std::abs(c % width_ - sx) + std::abs(c / width_ - sy); };
+  // The open cells (finite rhs, infinite g) become D* Lite's queue.
+  auto hand_over = [&]() {
+    for (const auto* list : {&level_, &next_level_})
+      for (const int c : *list) {
+        const auto i = static_cast<size_t>(c);
+        if (g_[i] == kInf && rhs_[i] < kInf && pos_[i] < 0) heap_insert(c, key_of(c));
+      }
+  };
+  for (;;) {
+    if (level_.empty()) {
+      if (next_level_.empty()) break;
+      std::swap(level_, next_level_);
+    }
+    const int u = level_.back();
+    const auto ui = static_cast<size_t>(u);
+    if (g_[ui] != kInf) {  // settled through a better entry
+      level_.pop_back();
+      continue;
+    }
+    if ((limit.max_expansions > 0 && expansions >= limit.max_expansions) ||
+        (limit.max_time_ms > 0.0 && (expansions & 255) == 0 &&
+         clock.elapsed_ms() > limit.max_time_ms)) {
+      hand_over();
+      return false;
+    }
+    level_.pop_back();
+    ++expansions;
+    g_[ui] = rhs_[ui];
+    if (u == start_) break;
+    if (map_[ui]) continue;  // edges into a blocked cell cost infinity
+    const int ux = u % width_, uy = u / width_, hu = h(u);
+    const double c = g_[ui] + 1.0;
+    for (int m = 0; m < 4; ++m) {
+      const int px = ux - moves::kDx[m], py = uy - moves::kDy[m];
+      if (px < 0 || py < 0 || px >= width_ || py >= height_) continue;
+      const int s = u - offset_[m];
+      const auto si = static_cast<size_t>(s);
+      if (s == goal_ || g_[si] != kInf || !(c < rhs_[si])) continue;
+      rhs_[si] = c;
+      (h(s) < hu ? level_ : next_level_).push_back(s);
+      ++generated;
+    }
+  }
+  hand_over();
+  return true;
 }
 
 void DStarLite::apply_changes(const std::uint8_t* layer0) {
@@ -326,7 +398,8 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
                     height_ == grid.height() && conn_ == grid.connectivity() &&
                     goal_ == grid.index(req.goal) &&
                     std::memcmp(static_.data(), grid.data().data(), static_.size()) == 0;
-  if (!same) {
+  if (!same || static_cast<double>(count_changes(layer0)) >
+                   restart_fraction_ * static_cast<double>(cells_)) {
     restart(grid, layer0, req.start, req.goal);
   } else {
     start_ = grid.index(req.start);
@@ -343,6 +416,9 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
   long long& expansions = out.stats.expansions;
   long long& generated = out.stats.generated;
   for (int attempt = 0; attempt < 2; ++attempt) {
+    if (fresh_ && dirs_ == 4 && !fresh_compute(limit, expansions, generated, clock))
+      return finish(PlanStatus::limit_reached);
+    fresh_ = false;
     if (!compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
     if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
     if (extract(req, out)) return finish(PlanStatus::found);

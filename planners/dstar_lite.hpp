@@ -34,6 +34,18 @@
 // the search restarts from scratch once; if that fails too the result is
 // no_path, never a loop.
 //
+// Restart: when more than restart_fraction of the cells changed since the
+// last call, the search starts afresh instead of repairing (many changes
+// make the repair dearer than a new search). A fresh 4-connected search is
+// the backward A* it amounts to (every vertex is overconsistent when
+// popped), run with A*'s two-list bucket queue on integer f (f moves by 0
+// or 2 per move; deeper entries first within a level); the cells it leaves
+// open (finite rhs, infinite g) then form D* Lite's queue with their keys,
+// so the invariants of Fig. 4 hold as after the heap-based search and the
+// next call repairs from there. 8-connected searches use the heap.
+// Parameter: restart_fraction in [0, 1] (default 0.02, measured on
+// experiments/examples/dstar_lite.json: docs/performance.md).
+//
 // Termination: an expansion or time limit stops the repair with
 // limit_reached; the queue is kept, so the next call resumes.
 // Capabilities: incremental.
@@ -49,6 +61,7 @@ namespace foresight::planners {
 
 class DStarLite final : public Planner {
  public:
+  explicit DStarLite(double restart_fraction = 0.02) : restart_fraction_(restart_fraction) {}
   PlannerCapabilities capabilities() const override { return {.incremental = true}; }
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
@@ -85,6 +98,12 @@ class DStarLite final : public Planner {
   bool compute(const Termination& limit, long long& expansions, long long& generated,
                const Stopwatch& clock);
   bool extract(const PlanRequest& req, PlanResult& out);
+  /// The first search after restart(), 4-connected: a backward A* with a
+  /// bucket queue; leaves the open cells in heap_. False at a limit.
+  bool fresh_compute(const Termination& limit, long long& expansions, long long& generated,
+                     const Stopwatch& clock);
+  /// Cells of layer 0 that differ from the map the search last saw.
+  size_t count_changes(const std::uint8_t* layer0) const;
 
   // heap with positions, for Fig. 4's U.Update and U.Remove
   void heap_insert(int cell, Key k);
@@ -110,6 +129,9 @@ class DStarLite final : public Planner {
   std::vector<std::uint32_t> seen_;  // path extraction stamps
   std::uint32_t seen_gen_ = 0;
   long long restarts_ = 0;
+  double restart_fraction_;
+  bool fresh_ = false;                    // restart() ran, no search since
+  std::vector<int> level_, next_level_;  // fresh_compute's two lists
 };
 
 }  // namespace foresight::planners

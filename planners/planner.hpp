@@ -91,6 +91,10 @@ class Planner {
   virtual void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
                      PlanResult& out) = 0;
   virtual void clear() {}
+  /// Does now the work that depends only on the map (JPS+'s jump tables), so
+  /// that it can be timed apart from the queries; solve() does it itself
+  /// when it was not done. Most planners have none.
+  virtual void prepare(const RiskMap& /*risk*/) {}
   /// Seeds a randomised planner (trial.cpp derives it from the trial's seed,
   /// stream "planner"); deterministic planners ignore it.
   virtual void seed(std::uint64_t /*s*/) {}

@@ -1,5 +1,6 @@
 #include "planners/astar.hpp"
 #include "planners/dstar_lite.hpp"
+#include "planners/jps.hpp"
 #include "planners/ompl_planner.hpp"
 #include "planners/replan.hpp"
 #include "planners/risk_models.hpp"
@@ -27,6 +28,14 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                       Registry<ReplanPolicy>& policies) {
   planners.add("astar", "A* with Manhattan/octile heuristic, ties to larger g (paper 2.1)", {},
                [](const Params&) { return std::make_unique<AStar>(); });
+  planners.add("jps",
+               "jump point search, block-based jumps, on layer 0; 8-connected, no corner cutting "
+               "(Harabor & Grastien 2011, 2014); A* when 4-connected",
+               {}, [](const Params&) { return std::make_unique<Jps>(false); });
+  planners.add("jps_plus",
+               "JPS+: jump distances pre-computed per cell and direction for a map that does not "
+               "change (rebuilt when layer 0 changes); A* when 4-connected",
+               {}, [](const Params&) { return std::make_unique<Jps>(true); });
   planners.add("spacetime_astar",
                "A* over (cell, tick) with waits; vertex and swap conflicts from timed layers",
                {wait_param()},
@@ -35,8 +44,11 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                {wait_param()},
                [](const Params& p) { return std::make_unique<Sipp>(p.number("wait_cost")); });
   planners.add("dstar_lite",
-               "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)", {},
-               [](const Params&) { return std::make_unique<DStarLite>(); });
+               "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)",
+               {param::number("restart_fraction", 0.02, 0.0, 1.0,
+                              "search afresh instead of repairing when more than this share of "
+                              "the cells changed since the last call")},
+               [](const Params& p) { return std::make_unique<DStarLite>(p.number("restart_fraction")); });
   planners.add("ompl",
                "OMPL sampling planner (RRT, RRTstar, RRTConnect, PRM) in the plane or, timed, in "
                "(x, y, t); FCL discs for predicted obstacles; executed as grid moves",

@@ -11,6 +11,7 @@ double chi2_2dof(double p) { return -2.0 * std::log1p(-p); }
 void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
   grid_ = &grid;
   forecast_ = forecast;
+  revision_ = 0;
   size_ = grid.size();
   layers_ = std::max(layers, 1);
   last_ = layers_ - 1;

@@ -14,6 +14,7 @@
 // widths are capped at `max_radius` cells.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -45,6 +46,7 @@ class RiskMap {
     return data_.data() + static_cast<size_t>(l) * static_cast<size_t>(size_);
   }
   void block(int index, int layer) {
+    revision_ = 0;
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
   }
   /// Marks the cells inside the gate of N(mean, cov) in layers
@@ -53,6 +55,17 @@ class RiskMap {
                   int count = 1);
   /// Cells blocked by dynamic obstacles in a layer (for statistics).
   int dynamic_blocked(int layer) const;
+  /// A number that identifies the layers' contents: equal for two calls only
+  /// if no layer changed in between (reset() and block() renew it), and
+  /// never shared by two maps (a process-wide counter, assigned lazily).
+  /// Planners use it to keep what they derived from a layer (JPS's bit grids).
+  std::uint64_t revision() const {
+    if (revision_ == 0) {
+      static std::atomic<std::uint64_t> counter{0};
+      revision_ = ++counter;
+    }
+    return revision_;
+  }
 
  private:
   const Grid* grid_ = nullptr;
@@ -61,6 +74,7 @@ class RiskMap {
   int layers_ = 0;
   int last_ = 0;
   std::vector<std::uint8_t> data_;
+  mutable std::uint64_t revision_ = 0;  // 0: not assigned since the last change
 };
 
 /// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).

@@ -22,6 +22,15 @@
 //   waited, over the queries with a path; equal for both planners),
 //   arrival_sum (sum of arrival ticks - t0; may differ between equal-cost
 //   paths).
+// BM_WaitCorridorSpaceTimeAStar/T/C, BM_WaitCorridorSipp/T/C: a wait-heavy
+//   query (wait_corridor below): a 16 x 16 room opening into a corridor of
+//   48 cells whose 25th cell is crossed by traffic (blocked) during ticks
+//   0 .. T-1, from the room's corner (0,0) to the corridor's end;
+//   C-connected (4 or 8), wait_cost 1, T + 2 timed layers. Every plan waits
+//   about T ticks, so space-time A* expands about (cells before the gate) x
+//   T states; SIPP expands each (cell, interval) about once 4-connected
+//   (every tick costs 1), a few times 8-connected (arrivals by diagonals
+//   cost more per tick and are not dominated). Counters: expansions, cost.
 #include <benchmark/benchmark.h>
 
 #include <optional>
@@ -199,5 +208,50 @@ BENCHMARK(BM_SpaceTimeAStar)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 void BM_Sipp(benchmark::State& state) { timed_queries<Sipp>(state); }
 BENCHMARK(BM_Sipp)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+
+// ---- a wait-heavy query: a corridor crossed by traffic ----------------------
+
+struct Corridor {
+  Grid grid;
+  RiskMap risk;
+  Cell start{0, 0}, goal{63, 8};
+};
+
+// The room x, y in [0, 16), the corridor y = 8, x in [16, 64); its cell
+// (40, 8) blocked at ticks 0 .. T - 1 (layers 0 .. T - 1), free from T on.
+const Corridor& wait_corridor(int ticks, int connectivity) {
+  static std::optional<Corridor> c;
+  static int built = -1;
+  if (built == ticks * 16 + connectivity) return *c;
+  c.emplace();
+  c->grid = Grid(64, 16, connectivity == 8 ? Connectivity::eight : Connectivity::four);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 16; x < 64; ++x) c->grid.set_blocked({x, y}, y != 8);
+  c->risk.reset(c->grid, ticks + 2);
+  for (int k = 0; k < ticks; ++k) c->risk.block(c->grid.index({40, 8}), k);
+  built = ticks * 16 + connectivity;
+  return *c;
+}
+
+template <class P>
+void wait_queries(benchmark::State& state) {
+  const Corridor& c =
+      wait_corridor(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  P planner(1.0);
+  PlanResult res;
+  for (auto _ : state) {
+    planner.solve({c.start, c.goal, 0}, c.risk, {}, res);
+    benchmark::DoNotOptimize(res.path.data());
+  }
+  state.counters["expansions"] = static_cast<double>(res.stats.expansions);
+  state.counters["cost"] = res.status == PlanStatus::found ? res.cost : -1.0;
+}
+
+void BM_WaitCorridorSpaceTimeAStar(benchmark::State& state) { wait_queries<SpaceTimeAStar>(state); }
+BENCHMARK(BM_WaitCorridorSpaceTimeAStar)->Args({1500, 4})->Args({1500, 8})->Unit(benchmark::kMillisecond);
+
+void BM_WaitCorridorSipp(benchmark::State& state) { wait_queries<Sipp>(state); }
+BENCHMARK(BM_WaitCorridorSipp)->Args({1500, 4})->Args({1500, 8})->Unit(benchmark::kMillisecond);
 
 }  // namespace

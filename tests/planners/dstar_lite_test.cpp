@@ -161,4 +161,51 @@ TEST(DStarLite, ResumesAfterALimit) {
   EXPECT_EQ(dstar.restarts(), 1);
 }
 
+// Many cells change per call (as when 200 obstacles move; here the dynamic
+// cells are drawn afresh, 3 % of them, at every call): with
+// restart_fraction 0 every call with a change searches afresh (the bucket
+// search of a 4-connected restart, then repairs from its queue), with 1 every
+// change is repaired; both equal A* after each change, and the restart
+// count follows the fraction.
+TEST(DStarLite, EqualsAStarWhetherItRestartsOrRepairs) {
+  for (auto conn : {Connectivity::four, Connectivity::eight})
+    for (double fraction : {0.0, 0.02, 1.0}) {
+      Rng rng(31);
+      boost::random::bernoulli_distribution<double> static_cell(0.2), dyn(0.03);
+      Grid g(50, 40, conn);
+      for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
+      const Cell goal{49, 39};
+      Cell start{0, 0};
+      g.set_blocked(start, false);
+      g.set_blocked(goal, false);
+      std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
+      RiskMap r;
+      DStarLite dstar(fraction);
+      AStar astar;
+      PlanResult d, a;
+      int found = 0;
+      for (int call = 0; call < 60; ++call) {
+        for (int i = 0; i < g.size(); ++i)  // about 6 % of the cells change per call
+          dynamic[static_cast<size_t>(i)] = i != g.index(goal) && dyn(rng);
+        build(g, dynamic, r);
+        const PlanRequest req{start, goal, call};
+        dstar.solve(req, r, {}, d);
+        astar.solve(req, r, {}, a);
+        ASSERT_EQ(d.status, a.status) << "call " << call << " fraction " << fraction;
+        if (a.status != PlanStatus::found) continue;
+        ++found;
+        ASSERT_NEAR(d.cost, a.cost, 1e-9) << "call " << call << " fraction " << fraction;
+        check_path(r, req, d);
+        if (d.path.size() > 2) start = d.path[1].cell;
+      }
+      EXPECT_GT(found, 20);
+      if (fraction == 0.0) {
+        EXPECT_GT(dstar.restarts(), 50);
+      }
+      if (fraction == 1.0) {
+        EXPECT_EQ(dstar.restarts(), 1);
+      }
+    }
+}
+
 }  // namespace

@@ -1,0 +1,363 @@
+#include "planners/jps.hpp"
+
+#include <algorithm>
+#include <climits>
+#include <cstdlib>
+
+namespace foresight::planners {
+
+namespace {
+
+constexpr int kFar = INT_MAX;  // "the goal is not on this line"
+constexpr std::uint32_t kMaxGeneration = (1u << 30);
+
+// Direction code of a move (as moves::kDx/kDy): 0 right, 1 down, 2 left, 3 up, then diagonals.
+inline int code(int dx, int dy) {
+  if (dy == 0) return dx > 0 ? 0 : 2;
+  if (dx == 0) return dy > 0 ? 1 : 3;
+  if (dy > 0) return dx > 0 ? 4 : 5;
+  return dx < 0 ? 6 : 7;
+}
+
+inline int sign(int v) { return (v > 0) - (v < 0); }
+
+inline double octile(int dx, int dy) {
+  dx = std::abs(dx);
+  dy = std::abs(dy);
+  const int lo = std::min(dx, dy), hi = std::max(dx, dy);
+  return (hi - lo) + kSqrt2 * lo;
+}
+
+struct Later {  // heap order: smaller f, then larger g, then smaller index first
+  template <class E>
+  bool operator()(const E& a, const E& b) const {
+    if (a.f != b.f) return a.f > b.f;
+    if (a.g != b.g) return a.g < b.g;
+    return a.index > b.index;
+  }
+};
+
+}  // namespace
+
+void Jps::Bits::reset(int width, int height) {
+  w = width;
+  h = height;
+  stride = ((width + 64) >> 6) + 2;
+  words.assign(static_cast<size_t>(stride) * static_cast<size_t>(height + 2), ~std::uint64_t{0});
+}
+
+void Jps::clear() {
+  astar4_.clear();
+  revision_ = 0;
+  width_ = height_ = 0;
+  for (auto& b : bits_) b = Bits{};
+  tables_ok_ = false;
+  dist_.clear();
+  nodes_.clear();
+  heap_.clear();
+  generation_ = 0;
+}
+
+void Jps::pack(const RiskMap& risk) {
+  const Grid& grid = risk.grid();
+  const int w = grid.width(), h = grid.height();
+  if (risk.revision() == revision_ && w == width_ && h == height_) return;
+  const bool same_size = w == width_ && h == height_;
+  std::vector<std::uint64_t> before;
+  if (tables_ok_ && same_size) before.swap(bits_[0].words);
+  bits_[0].reset(w, h);
+  bits_[1].reset(w, h);
+  bits_[2].reset(h, w);
+  bits_[3].reset(h, w);
+  const std::uint8_t* layer = risk.layer(0);
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* row = layer + static_cast<size_t>(y) * static_cast<size_t>(w);
+    for (int x = 0; x < w; ++x) {
+      if (row[x]) continue;
+      bits_[0].clear_bit(x, y);
+      bits_[1].clear_bit(w - 1 - x, y);
+      bits_[2].clear_bit(y, x);
+      bits_[3].clear_bit(h - 1 - y, x);
+    }
+  }
+  if (!same_size || before != bits_[0].words) tables_ok_ = false;
+  revision_ = risk.revision();
+  width_ = w;
+  height_ = h;
+}
+
+void Jps::prepare(const RiskMap& risk) {
+  if (risk.grid().connectivity() != Connectivity::eight) return;
+  pack(risk);
+  if (plus_ && !tables_ok_) build_tables();
+}
+
+int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
+  const std::uint64_t* r = b.row(y);
+  const std::uint64_t* u = b.row(y - 1);
+  const std::uint64_t* d = b.row(y + 1);
+  for (int c = x;; c += 63) {
+    const auto bit = static_cast<unsigned>(c + 64);
+    const size_t k = bit >> 6;
+    const unsigned s = bit & 63;
+    // 64 bits from column c on (bit j = column c + j); the second word's
+    // shift is split so that s = 0 shifts it out entirely.
+    auto window = [&](const std::uint64_t* row) {
+      return (row[k] >> s) | ((row[k + 1] << 1) << (63 - s));
+    };
+    const std::uint64_t bw = window(r), uw = window(u), dw = window(d);
+    const std::uint64_t events = (bw | ((uw << 1) & ~uw) | ((dw << 1) & ~dw)) & ~std::uint64_t{1};
+    if (events) {
+      const int j = __builtin_ctzll(events);
+      const int col = c + j;
+      if ((bw >> j) & 1) return goal_x < col ? goal_x : -1;  // a wall: dead end
+      return goal_x <= col ? goal_x : col;                   // a forced neighbour
+    }
+    if (goal_x <= c + 63) return goal_x;
+  }
+}
+
+int Jps::jump_straight(int x, int y, int dx, int dy, int gx, int gy) const {
+  const int w = width_, h = height_;
+  if (dy == 0) {
+    if (dx > 0) {
+      const int c = jump_east(bits_[0], x, y, gy == y && gx > x ? gx : kFar);
+      return c < 0 ? -1 : y * w + c;
+    }
+    const int c = jump_east(bits_[1], w - 1 - x, y, gy == y && gx < x ? w - 1 - gx : kFar);
+    return c < 0 ? -1 : y * w + (w - 1 - c);
+  }
+  if (dy > 0) {
+    const int c = jump_east(bits_[2], y, x, gx == x && gy > y ? gy : kFar);
+    return c < 0 ? -1 : c * w + x;
+  }
+  const int c = jump_east(bits_[3], h - 1 - y, x, gx == x && gy < y ? h - 1 - gy : kFar);
+  return c < 0 ? -1 : (h - 1 - c) * w + x;
+}
+
+int Jps::jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const {
+  const Bits& b = bits_[0];
+  for (;;) {
+    const int nx = x + dx, ny = y + dy;
+    if (b.blocked(nx, y) || b.blocked(x, ny) || b.blocked(nx, ny)) return -1;
+    x = nx;
+    y = ny;
+    if ((x == gx && y == gy) || jump_straight(x, y, dx, 0, gx, gy) >= 0 ||
+        jump_straight(x, y, 0, dy, gx, gy) >= 0)
+      return y * width_ + x;
+  }
+}
+
+void Jps::build_tables() {
+  const int w = width_, h = height_;
+  const Bits& b = bits_[0];
+  dist_.assign(static_cast<size_t>(w) * static_cast<size_t>(h) * 8, 0);
+  auto at = [&](int x, int y, int c) -> std::int16_t& {
+    return dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
+                 static_cast<size_t>(c)];
+  };
+  auto next = [](int dn) { return static_cast<std::int16_t>(dn > 0 ? dn + 1 : dn - 1); };
+  // Straight: the entry of (x, y) follows from the cell ahead.
+  for (int dx : {1, -1}) {
+    const int c = code(dx, 0);
+    for (int y = 0; y < h; ++y)
+      for (int x = dx > 0 ? w - 1 : 0; dx > 0 ? x >= 0 : x < w; x -= dx) {
+        const int nx = x + dx;
+        if (b.blocked(nx, y)) continue;  // 0
+        const bool forced = (b.blocked(nx - dx, y - 1) && !b.blocked(nx, y - 1)) ||
+                            (b.blocked(nx - dx, y + 1) && !b.blocked(nx, y + 1));
+        at(x, y, c) = forced ? std::int16_t{1} : next(at(nx, y, c));
+      }
+  }
+  for (int dy : {1, -1}) {
+    const int c = code(0, dy);
+    for (int y = dy > 0 ? h - 1 : 0; dy > 0 ? y >= 0 : y < h; y -= dy)
+      for (int x = 0; x < w; ++x) {
+        const int ny = y + dy;
+        if (b.blocked(x, ny)) continue;
+        const bool forced = (b.blocked(x - 1, ny - dy) && !b.blocked(x - 1, ny)) ||
+                            (b.blocked(x + 1, ny - dy) && !b.blocked(x + 1, ny));
+        at(x, y, c) = forced ? std::int16_t{1} : next(at(x, ny, c));
+      }
+  }
+  // Diagonal: the row ahead is done before this one.
+  for (int dy : {1, -1})
+    for (int dx : {1, -1}) {
+      const int c = code(dx, dy), ch = code(dx, 0), cv = code(0, dy);
+      for (int y = dy > 0 ? h - 1 : 0; dy > 0 ? y >= 0 : y < h; y -= dy)
+        for (int x = 0; x < w; ++x) {
+          const int nx = x + dx, ny = y + dy;
+          if (b.blocked(nx, y) || b.blocked(x, ny) || b.blocked(nx, ny)) continue;
+          at(x, y, c) = at(nx, ny, ch) > 0 || at(nx, ny, cv) > 0 ? std::int16_t{1}
+                                                                 : next(at(nx, ny, c));
+        }
+    }
+  tables_ok_ = true;
+}
+
+void Jps::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                PlanResult& out) {
+  const Grid& grid = risk.grid();
+  if (grid.connectivity() != Connectivity::eight) return astar4_.solve(req, risk, limit, out);
+  Stopwatch clock;
+  auto finish = [&](PlanStatus s) {
+    out.status = s;
+    out.stats.time_ms = clock.elapsed_ms();
+  };
+  if (const auto s = screen_request(req, grid, out)) return finish(*s);
+  pack(risk);
+  // A start on a dynamic cell: free its bit for this query (and jump online,
+  // the tables being those of the map without it).
+  const bool start_blocked = risk.blocked(grid.index(req.start), 0);
+  auto flip_start = [&]() {
+    const int x = req.start.x, y = req.start.y;
+    bits_[0].flip(x, y);
+    bits_[1].flip(width_ - 1 - x, y);
+    bits_[2].flip(y, x);
+    bits_[3].flip(height_ - 1 - y, x);
+  };
+  if (start_blocked) flip_start();
+  // int16 distances: JPS+ only while every line fits.
+  const bool use_tables = plus_ && !start_blocked && std::max(width_, height_) < 32000;
+  if (use_tables && !tables_ok_) build_tables();
+  const bool saved = plus_;
+  plus_ = use_tables;
+  const PlanStatus st = search(req, limit, clock, out);
+  plus_ = saved;
+  if (start_blocked) flip_start();
+  finish(st);
+}
+
+PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const Stopwatch& clock,
+                       PlanResult& out) {
+  const int w = width_;
+  const size_t n = static_cast<size_t>(w) * static_cast<size_t>(height_);
+  if (nodes_.size() != n) {
+    nodes_.assign(n, Node{0.0, 0, -1});
+    generation_ = 0;
+  }
+  if (++generation_ >= kMaxGeneration) {
+    for (auto& nd : nodes_) nd.stamp = 0;
+    generation_ = 1;
+  }
+  const std::uint32_t gen = generation_;
+  Node* const nodes = nodes_.data();
+  heap_.clear();
+  const int gx = req.goal.x, gy = req.goal.y;
+  const int start = req.start.y * w + req.start.x, goal = gy * w + gx;
+  long long expansions = 0, generated = 0;
+  auto done = [&](PlanStatus s) {
+    out.stats.expansions = expansions;
+    out.stats.generated = generated;
+    return s;
+  };
+  auto push = [&](int index, double g, int parent) {
+    Node& nd = nodes[index];
+    if ((nd.stamp >> 1) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
+    nd = Node{g, gen << 1, parent};
+    const int x = index % w, y = index / w;
+    heap_.push_back({g + octile(gx - x, gy - y), g, index});
+    std::push_heap(heap_.begin(), heap_.end(), Later{});
+    ++generated;
+  };
+  // The successor of (x, y) in direction (dx, dy): cell index or -1.
+  auto successor = [&](int x, int y, int dx, int dy) -> int {
+    if (!plus_)
+      return dx != 0 && dy != 0 ? jump_diagonal(x, y, dx, dy, gx, gy)
+                                : jump_straight(x, y, dx, dy, gx, gy);
+    const int d = dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
+                        static_cast<size_t>(code(dx, dy))];
+    const int reach = std::abs(d);
+    if (dx == 0 || dy == 0) {
+      const int ahead = dy == 0 ? (gy == y ? (gx - x) * dx : 0) : (gx == x ? (gy - y) * dy : 0);
+      if (ahead > 0 && ahead <= reach) return goal;
+    } else if ((gx - x) * dx > 0 && (gy - y) * dy > 0) {
+      const int m = std::min(std::abs(gx - x), std::abs(gy - y));
+      if (m <= reach) return (y + dy * m) * w + (x + dx * m);  // a target jump point
+    }
+    return d > 0 ? (y + dy * d) * w + (x + dx * d) : -1;
+  };
+  push(start, 0.0, -1);
+  const long long max_exp = limit.max_expansions;
+  const bool timed_limit = limit.max_time_ms > 0.0;
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), Later{});
+    const Open e = heap_.back();
+    heap_.pop_back();
+    Node& cur = nodes[e.index];
+    if ((cur.stamp & 1) || e.g > cur.g) continue;  // stale
+    if (e.index == goal) {
+      corners_.clear();
+      size_t steps = 0;
+      for (int i = goal; i >= 0; i = nodes[i].parent) {
+        if (!corners_.empty()) {
+          const int j = corners_.back();
+          steps += static_cast<size_t>(std::max(std::abs(j % w - i % w), std::abs(j / w - i / w)));
+        }
+        corners_.push_back(i);
+      }
+      out.path.resize(steps + 1);
+      size_t k = 0;
+      for (size_t c = corners_.size(); c-- > 0;) {
+        const int i = corners_[c];
+        int x = i % w, y = i / w;
+        if (c + 1 == corners_.size()) {
+          out.path[k] = {{x, y}, req.t0 + static_cast<int>(k)};
+          ++k;
+          continue;
+        }
+        const int p = corners_[c + 1];
+        const int px = p % w, py = p / w, dx = sign(x - px), dy = sign(y - py);
+        for (int cx = px + dx, cy = py + dy;; cx += dx, cy += dy) {
+          out.path[k] = {{cx, cy}, req.t0 + static_cast<int>(k)};
+          ++k;
+          if (cx == x && cy == y) break;
+        }
+      }
+      out.cost = cur.g;
+      return done(PlanStatus::found);
+    }
+    if (max_exp > 0 && expansions >= max_exp) return done(PlanStatus::limit_reached);
+    if (timed_limit && (expansions & 255) == 0 && clock.elapsed_ms() > limit.max_time_ms)
+      return done(PlanStatus::limit_reached);
+    cur.stamp |= 1;
+    ++expansions;
+    const int x = e.index % w, y = e.index / w;
+    auto go = [&](int dx, int dy) {
+      const int t = successor(x, y, dx, dy);
+      if (t < 0) return;
+      const int steps = std::max(std::abs(t % w - x), std::abs(t / w - y));
+      push(t, e.g + (dx != 0 && dy != 0 ? kSqrt2 * steps : steps), e.index);
+    };
+    const Bits& b = bits_[0];
+    if (cur.parent < 0) {
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (dx != 0 || dy != 0) go(dx, dy);
+      continue;
+    }
+    const int dx = sign(x - cur.parent % w), dy = sign(y - cur.parent / w);
+    if (dx != 0 && dy != 0) {
+      go(dx, 0);
+      go(0, dy);
+      go(dx, dy);
+    } else if (dy == 0) {
+      go(dx, 0);
+      for (int s : {-1, 1})
+        if (b.blocked(x - dx, y + s) && !b.blocked(x, y + s)) {
+          go(0, s);
+          go(dx, s);
+        }
+    } else {
+      go(0, dy);
+      for (int s : {-1, 1})
+        if (b.blocked(x + s, y - dy) && !b.blocked(x + s, y)) {
+          go(s, 0);
+          go(s, dy);
+        }
+    }
+  }
+  return done(PlanStatus::no_path);
+}
+
+}  // namespace foresight::planners

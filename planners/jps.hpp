@@ -1,0 +1,132 @@
+// Jump point search on 8-connected grids without corner cutting (the
+// MovingAI rule): JPS (Harabor & Grastien, "Online Graph Pruning for
+// Pathfinding on Grid Maps", AAAI 2011) with block-based jumps ("Improving
+// Jump Point Search", ICAPS 2014, §3), and JPS+ (ibid. §4: jump distances
+// pre-computed per cell and direction for a map that does not change).
+//
+// Map: layer 0 of the RiskMap (static cells and whatever the risk model put
+// there), read as walls; a diagonal move needs both orthogonal neighbours
+// free of layer 0 (A* asks only the static cells there: with dynamic cells
+// in layer 0, JPS never squeezes between them, so its path may be longer
+// than A*'s; on a static map both are optimal and equal in cost). Untimed:
+// the runner refuses timed risk models. The start may lie on a dynamic cell
+// (left as in A*). On a 4-connected grid the planner is plain A* (there are
+// no diagonal symmetries to prune in the same way).
+//
+// Pruning without corner cutting: a node reached by a straight move east
+// from (x-1, y) has the natural successor east; (x, y-1) is forced (with
+// north-east) when (x-1, y-1) is blocked and (x, y-1) free, and (x, y+1)
+// likewise (with south-east); the other directions by symmetry. A node
+// reached diagonally has the natural successors of its two components and
+// the diagonal, and no forced ones (both cells beside the move are free).
+// A straight jump stops at the first cell with a forced neighbour (a jump
+// point), at the goal, or before a wall (no successor); a diagonal jump
+// stops at a cell from which one of its two straight jumps finds a jump
+// point or the goal.
+//
+// Block-based jumps: layer 0 is packed into four bit grids, one per
+// straight direction (as is, mirrored, transposed, transposed and mirrored),
+// so every straight jump is an eastward scan of three 64-bit rows: with B, U
+// and D the blocked bits of the row and the rows above and below from
+// column c on (bit j = column c + j), the forced cells are
+// (U << 1) & ~U | (D << 1) & ~D and the first wall is the lowest bit of B
+// above bit 0; 63 columns are decided per step by a count of trailing
+// zeros. A blocked border (one word left and right, one row above and
+// below) removes every bounds check.
+//
+// JPS+: for each cell and each of the 8 directions, the signed distance to
+// the next jump point (> 0) or to the last free cell before a wall (<= 0,
+// its negation). A diagonal entry counts cells up to one whose straight
+// component entries are positive. At query time the goal becomes a
+// successor when it lies in the line ahead within the distance, and, for a
+// diagonal with the goal in its quadrant at m = min(|dx|, |dy|) diagonal
+// steps within the distance, the cell m steps along (a "target" jump point)
+// is the successor. The tables (16 bytes per cell) are built by prepare()
+// or by the first solve() on a new layer 0 (revision of the RiskMap), so a
+// map that changes every tick pays for them every tick.
+//
+// Search: A* over jump points, octile heuristic, a binary heap ordered by
+// (f, larger g, index), lazy deletion; per-cell g, parent and a generation
+// stamp (16 bytes per cell), reused between calls. The path lists every
+// cell between jump points, tick t0 + k at step k. Expansions count jump
+// points taken from the open list.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "planners/astar.hpp"
+#include "planners/planner.hpp"
+
+namespace foresight::planners {
+
+class Jps final : public Planner {
+ public:
+  /// `precomputed`: JPS+ (jump distances from tables) instead of online block jumps.
+  explicit Jps(bool precomputed) : plus_(precomputed) {}
+  PlannerCapabilities capabilities() const override { return {}; }
+  void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
+             PlanResult& out) override;
+  void clear() override;
+  /// Packs layer 0 (and builds the JPS+ tables) now, so that solve() does not.
+  void prepare(const RiskMap& risk) override;
+
+ private:
+  /// A bit grid, 1 = blocked, with a blocked border: bit (x + 64) of row y + 1.
+  struct Bits {
+    int w = 0, h = 0, stride = 0;  // stride: 64-bit words per row
+    std::vector<std::uint64_t> words;
+    void reset(int width, int height);
+    void clear_bit(int x, int y) {
+      const auto b = static_cast<size_t>(x + 64);
+      words[static_cast<size_t>(y + 1) * static_cast<size_t>(stride) + (b >> 6)] &=
+          ~(std::uint64_t{1} << (b & 63));
+    }
+    void flip(int x, int y) {
+      const auto b = static_cast<size_t>(x + 64);
+      words[static_cast<size_t>(y + 1) * static_cast<size_t>(stride) + (b >> 6)] ^=
+          std::uint64_t{1} << (b & 63);
+    }
+    const std::uint64_t* row(int y) const {
+      return words.data() + static_cast<size_t>(y + 1) * static_cast<size_t>(stride);
+    }
+    bool blocked(int x, int y) const {
+      const auto b = static_cast<size_t>(x + 64);
+      return (row(y)[b >> 6] >> (b & 63)) & 1;
+    }
+  };
+  struct Node {
+    double g;
+    std::uint32_t stamp;  // generation << 1 | closed
+    std::int32_t parent;
+  };
+  struct Open {
+    double f, g;
+    std::int32_t index;
+  };
+
+  void pack(const RiskMap& risk);  // the four bit grids from layer 0, when its revision changed
+  void build_tables();
+  /// Eastward jump in bit grid b from column x of row y; goal_x > x is the
+  /// goal's column when it is on that row ahead, else a large number.
+  /// Returns the jump point's (or goal's) column, or -1.
+  static int jump_east(const Bits& b, int x, int y, int goal_x);
+  int jump_straight(int x, int y, int dx, int dy, int gx, int gy) const;  // cell index or -1
+  int jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const;
+  PlanStatus search(const PlanRequest& req, const Termination& limit, const Stopwatch& clock,
+                    PlanResult& out);
+
+  bool plus_;
+  AStar astar4_;  // the 4-connected case
+  std::uint64_t revision_ = 0;  // of the layer 0 packed
+  int width_ = 0, height_ = 0;
+  Bits bits_[4];  // east: as is; west: mirrored; south: transposed; north: transposed, mirrored
+  bool tables_ok_ = false;
+  std::vector<std::int16_t> dist_;  // JPS+: 8 entries per cell (direction codes of moves::kDx)
+  std::vector<Node> nodes_;
+  std::vector<Open> heap_;
+  std::uint32_t generation_ = 0;
+  std::vector<int> corners_;  // path reconstruction scratch
+};
+
+}  // namespace foresight::planners
