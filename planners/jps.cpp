@@ -9,7 +9,9 @@ namespace foresight::planners {
 namespace {
 
 constexpr int kFar = INT_MAX;  // "the goal is not on this line"
-constexpr std::uint32_t kMaxGeneration = (1u << 30);
+constexpr std::uint32_t kMaxGeneration = (1u << 27);
+constexpr int kDx[8] = {1, 0, -1, 0, 1, -1, -1, 1};  // by direction code
+constexpr int kDy[8] = {0, 1, 0, -1, 1, 1, -1, -1};
 
 // Direction code of a move (as moves::kDx/kDy): 0 right, 1 down, 2 left, 3 up, then diagonals.
 inline int code(int dx, int dy) {
@@ -122,29 +124,31 @@ int Jps::jump_straight(int x, int y, int dx, int dy, int gx, int gy) const {
   if (dy == 0) {
     if (dx > 0) {
       const int c = jump_east(bits_[0], x, y, gy == y && gx > x ? gx : kFar);
-      return c < 0 ? -1 : y * w + c;
+      return c < 0 ? 0 : c - x;
     }
-    const int c = jump_east(bits_[1], w - 1 - x, y, gy == y && gx < x ? w - 1 - gx : kFar);
-    return c < 0 ? -1 : y * w + (w - 1 - c);
+    const int xm = w - 1 - x;
+    const int c = jump_east(bits_[1], xm, y, gy == y && gx < x ? w - 1 - gx : kFar);
+    return c < 0 ? 0 : c - xm;
   }
   if (dy > 0) {
     const int c = jump_east(bits_[2], y, x, gx == x && gy > y ? gy : kFar);
-    return c < 0 ? -1 : c * w + x;
+    return c < 0 ? 0 : c - y;
   }
-  const int c = jump_east(bits_[3], h - 1 - y, x, gx == x && gy < y ? h - 1 - gy : kFar);
-  return c < 0 ? -1 : (h - 1 - c) * w + x;
+  const int ym = h - 1 - y;
+  const int c = jump_east(bits_[3], ym, x, gx == x && gy < y ? h - 1 - gy : kFar);
+  return c < 0 ? 0 : c - ym;
 }
 
 int Jps::jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const {
   const Bits& b = bits_[0];
-  for (;;) {
+  for (int steps = 1;; ++steps) {
     const int nx = x + dx, ny = y + dy;
-    if (b.blocked(nx, y) || b.blocked(x, ny) || b.blocked(nx, ny)) return -1;
+    if (b.blocked(nx, y) || b.blocked(x, ny) || b.blocked(nx, ny)) return 0;
     x = nx;
     y = ny;
-    if ((x == gx && y == gy) || jump_straight(x, y, dx, 0, gx, gy) >= 0 ||
-        jump_straight(x, y, 0, dy, gx, gy) >= 0)
-      return y * width_ + x;
+    if ((x == gx && y == gy) || jump_straight(x, y, dx, 0, gx, gy) > 0 ||
+        jump_straight(x, y, 0, dy, gx, gy) > 0)
+      return steps;
   }
 }
 
@@ -251,16 +255,16 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     out.stats.generated = generated;
     return s;
   };
-  auto push = [&](int index, double g, int parent) {
+  auto push = [&](int index, int x, int y, double g, int parent, std::uint32_t dir) {
     Node& nd = nodes[index];
-    if ((nd.stamp >> 1) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
-    nd = Node{g, gen << 1, parent};
-    const int x = index % w, y = index / w;
+    if ((nd.stamp >> 4) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
+    nd = Node{g, gen << 4 | dir << 1, parent};
     heap_.push_back({g + octile(gx - x, gy - y), g, index});
     std::push_heap(heap_.begin(), heap_.end(), Later{});
     ++generated;
   };
-  // The successor of (x, y) in direction (dx, dy): cell index or -1.
+  // The successor of (x, y) in direction (dx, dy): the number of steps to
+  // it, 0 when there is none.
   auto successor = [&](int x, int y, int dx, int dy) -> int {
     if (!plus_)
       return dx != 0 && dy != 0 ? jump_diagonal(x, y, dx, dy, gx, gy)
@@ -270,14 +274,14 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     const int reach = std::abs(d);
     if (dx == 0 || dy == 0) {
       const int ahead = dy == 0 ? (gy == y ? (gx - x) * dx : 0) : (gx == x ? (gy - y) * dy : 0);
-      if (ahead > 0 && ahead <= reach) return goal;
+      if (ahead > 0 && ahead <= reach) return ahead;  // the goal
     } else if ((gx - x) * dx > 0 && (gy - y) * dy > 0) {
       const int m = std::min(std::abs(gx - x), std::abs(gy - y));
-      if (m <= reach) return (y + dy * m) * w + (x + dx * m);  // a target jump point
+      if (m <= reach) return m;  // a target jump point
     }
-    return d > 0 ? (y + dy * d) * w + (x + dx * d) : -1;
+    return d > 0 ? d : 0;
   };
-  push(start, 0.0, -1);
+  push(start, req.start.x, req.start.y, 0.0, -1, 0);
   const long long max_exp = limit.max_expansions;
   const bool timed_limit = limit.max_time_ms > 0.0;
   while (!heap_.empty()) {
@@ -324,10 +328,11 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     ++expansions;
     const int x = e.index % w, y = e.index / w;
     auto go = [&](int dx, int dy) {
-      const int t = successor(x, y, dx, dy);
-      if (t < 0) return;
-      const int steps = std::max(std::abs(t % w - x), std::abs(t / w - y));
-      push(t, e.g + (dx != 0 && dy != 0 ? kSqrt2 * steps : steps), e.index);
+      const int steps = successor(x, y, dx, dy);
+      if (steps == 0) return;
+      push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy,
+           e.g + (dx != 0 && dy != 0 ? kSqrt2 * steps : steps), e.index,
+           static_cast<std::uint32_t>(code(dx, dy)));
     };
     const Bits& b = bits_[0];
     if (cur.parent < 0) {
@@ -336,7 +341,8 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
           if (dx != 0 || dy != 0) go(dx, dy);
       continue;
     }
-    const int dx = sign(x - cur.parent % w), dy = sign(y - cur.parent / w);
+    const auto dir = static_cast<size_t>((cur.stamp >> 1) & 7);  // of the move into this node
+    const int dx = kDx[dir], dy = kDy[dir];
     if (dx != 0 && dy != 0) {
       go(dx, 0);
       go(0, dy);

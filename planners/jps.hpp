@@ -97,7 +97,7 @@ class Jps final : public Planner {
   };
   struct Node {
     double g;
-    std::uint32_t stamp;  // generation << 1 | closed
+    std::uint32_t stamp;  // generation << 4 | direction code of the move in << 1 | closed
     std::int32_t parent;
   };
   struct Open {
@@ -111,7 +111,8 @@ class Jps final : public Planner {
   /// goal's column when it is on that row ahead, else a large number.
   /// Returns the jump point's (or goal's) column, or -1.
   static int jump_east(const Bits& b, int x, int y, int goal_x);
-  int jump_straight(int x, int y, int dx, int dy, int gx, int gy) const;  // cell index or -1
+  /// Steps to the jump point (or goal) from (x, y) in direction (dx, dy); 0: none.
+  int jump_straight(int x, int y, int dx, int dy, int gx, int gy) const;
   int jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const;
   PlanStatus search(const PlanRequest& req, const Termination& limit, const Stopwatch& clock,
                     PlanResult& out);

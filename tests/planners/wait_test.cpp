@@ -4,6 +4,8 @@
 // deterministic, so this is a known-answer test, not a timed one.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "planners/sipp.hpp"
 #include "planners/spacetime_astar.hpp"
 
@@ -51,6 +53,8 @@ TEST(WaitHeavy, SippExpandsAThousandTimesFewerStatesAtEqualCost) {
   }
   EXPECT_GE(a.stats.expansions, 1000 * b.stats.expansions)
       << "space-time A* " << a.stats.expansions << ", SIPP " << b.stats.expansions;
+  std::printf("wait corridor, T = %d: cost %.1f, expansions space-time A* %lld, SIPP %lld\n",
+              ticks, b.cost, a.stats.expansions, b.stats.expansions);
 }
 
 }  // namespace
