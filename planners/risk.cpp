@@ -14,6 +14,7 @@ double chi2_2dof(double p) { return -2.0 * std::log1p(-p); }
 void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
   grid_ = &grid;
   forecast_ = forecast;
+  revision_ = 0;
   size_ = grid.size();
   layers_ = std::max(layers, 1);
   last_ = layers_ - 1;
@@ -165,6 +166,7 @@ void RiskMap::enable_probability() {
 }
 
 void RiskMap::copy_layer(int from, int to) {
+  revision_ = 0;
   const auto n = static_cast<size_t>(size_);
   std::memcpy(data_.data() + static_cast<size_t>(to) * n, data_.data() + static_cast<size_t>(from) * n, n);
   if (prob_on_)
@@ -326,6 +328,7 @@ void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, dou
 
 void RiskMap::block_above(double epsilon, int first, int last) {
   if (!prob_on_) return;
+  revision_ = 0;
   const auto n = static_cast<size_t>(size_);
   const float limit = static_cast<float>(1.0 - epsilon);  // p > eps  <=>  free < 1 - eps
   const std::uint8_t* s = grid_->data().data();
