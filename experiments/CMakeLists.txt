@@ -1,15 +1,19 @@
-# Reports and figures (docs/report.md): zlib for stored episodes, Cairo (libcairo2-dev) for PNG figures.
+# Reports and figures (docs/report.md): zlib for stored episodes, Cairo (libcairo2-dev) for PDF and PNG
+# figures, cmark-gfm (libcmark-gfm-dev, libcmark-gfm-extensions-dev) for the report's Markdown.
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(CMARK REQUIRED IMPORTED_TARGET libcmark-gfm)
+find_path(CMARK_GFM_HEADERS cmark-gfm.h PATH_SUFFIXES cmark-gfm REQUIRED)
 add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp
             track.cpp tracking.cpp pedestrians.cpp tools.cpp results_io.cpp episode.cpp plot.cpp report.cpp render.cpp
-            report/format.cpp report/figure.cpp report/charts.cpp report/figures.cpp results/tidy.cpp cli/completion.cpp)
+            report/format.cpp report/figure.cpp report/charts.cpp report/figures.cpp results/tidy.cpp cli/completion.cpp cli/options.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
          SQLite::SQLite3 Threads::Threads
-  PRIVATE Boost::program_options ZLIB::ZLIB PkgConfig::CAIRO foresight_warnings)
+  PRIVATE Boost::program_options ZLIB::ZLIB PkgConfig::CAIRO PkgConfig::CMARK foresight_warnings)
+target_include_directories(foresight_experiments SYSTEM PRIVATE ${CMARK_GFM_HEADERS})
 # The version recorded with results: project version and `git describe`, refreshed at every build.
 add_custom_target(foresight_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}

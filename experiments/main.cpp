@@ -28,6 +28,11 @@
 #include "experiments/pedestrians.hpp"
 #include "experiments/tracking.hpp"
 #include "experiments/tools.hpp"
+#include "experiments/cli/completion.hpp"
+#include "experiments/cli/options.hpp"
+#include "experiments/report/figure.hpp"
+#include "experiments/report/figures.hpp"
+#include "experiments/results/tidy.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -42,11 +47,13 @@ const char* kUsage =
     "      [--shard K/N] [--force | --resume] [--record N]\n"
     "  replay DIR --trial T [--config C] [--method LABEL]\n"
     "  report DIR\n"
-    "  render DIR --trial T [--config C] [--methods A,B] --out FIG.svg|FIG.png\n"
+    "  plot DIR (--list | --figure NAME --out F.pdf|F.svg|F.png [--size WxH] [--dpi N])\n"
+    "  render DIR --trial T [--config C] [--methods A,B] --out FIG.pdf|FIG.svg|FIG.png\n"
+    "      [--size WxH] [--dpi N] [--ticks A:B]\n"
     "  validate EXP.json [--profile NAME] [--trials N] [--set /pointer=value]...\n"
     "  merge OUT.db IN.db... [--force]     combine shards (docs/distributed.md)\n"
     "  summary DIR                         (re)write DIR/summary.json and summary.md from DIR/results.db\n"
-    "  export DIR (--csv FILE | --ompl OUTDIR)\n"
+    "  export DIR [--csv FILE] [--csv-calls FILE] [--ompl OUTDIR]   (docs/analysis.md)\n"
     "  baseline check BASELINE.json DIR...   (exit 1 when a metric left its interval)\n"
     "  baseline update BASELINE.json DIR...\n"
     "  list [--json | --markdown]\n"
@@ -54,6 +61,7 @@ const char* kUsage =
     "        [--sensor X,Y]\n"
     "  plan --map FILE --start X,Y --goal X,Y [--planner NAME] [--set k=v]... [--json]\n"
     "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
+    "  completion bash|zsh                 a shell completion script (docs/experiments.md)\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 /// A message as one line: control characters from the input (a JSON key
@@ -82,10 +90,7 @@ struct Usage : std::runtime_error {
 
 po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
                         const po::positional_options_description& pos) {
-  po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(pos).run(), vm);
-  po::notify(vm);
-  return vm;
+  return parse_options(args, opts, pos);
 }
 
 void write_file_atomic(const fs::path& path, const std::string& text) {
@@ -98,13 +103,18 @@ void write_file_atomic(const fs::path& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
-int cmd_list(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description list_options() {
   po::options_description opts("foresight list");
   opts.add_options()("help,h", "this help")("json", "machine-readable output")(
       "markdown", "the experiment-file reference of docs/experiments.md");
+  return opts;
+}
+
+int cmd_list(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = list_options();
   auto vm = parse(args, opts, {});
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, {});
     return 0;
   }
   if (vm.count("json")) std::cout << list_json(plugins).dump(2) << "\n";
@@ -152,7 +162,7 @@ bool parse_experiment_command(const std::vector<std::string>& args,
   pos.add("experiment", 1);
   vm = parse(args, opts, pos);
   if (!vm.count("help")) return true;
-  std::cout << opts;
+  print_help(std::cout, opts, pos);
   return false;
 }
 
@@ -177,9 +187,14 @@ Study load_study(const po::variables_map& vm, const Plugins& plugins) {
   return st;
 }
 
-int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description validate_options() {
   po::options_description opts("foresight validate");
   experiment_options(opts);
+  return opts;
+}
+
+int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = validate_options();
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
   const Study st = load_study(vm, plugins);
@@ -189,14 +204,22 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
     return 0;
   }
   if (const auto& study = st.tracking) {
-    std::cout << study->file << ": ok: tracking study, " << study->scenarios.size()
-              << " scenario(s) x " << study->filters.size() << " filter(s) x " << study->trials
-              << " run(s)\n";
+    // A listed filter that will not run on a scenario is a problem of the file: exit 2.
+    int not_run = 0;
     for (const auto& sc : study->scenarios)
       for (size_t f = 0; f < sc.estimators.size(); ++f)
-        if (sc.estimators[f].is_null())
-          std::cout << "  not run: " << sc.label << " x " << study->filters[f] << ": "
-                    << sc.not_applicable[f] << "\n";
+        if (sc.estimators[f].is_null()) {
+          std::cerr << "foresight: " << study->file << ": filter '" << study->filters[f] << "' cannot run on scenario '"
+                    << sc.label << "': " << one_line(sc.not_applicable[f]) << "\n";
+          ++not_run;
+        }
+    if (not_run) {
+      std::cerr << "foresight: " << study->file << ": " << not_run
+                << " (scenario, filter) pair(s) cannot run; remove the filter or change the scenario\n";
+      return 2;
+    }
+    std::cout << study->file << ": ok: tracking study, " << study->scenarios.size() << " scenario(s) x "
+              << study->filters.size() << " filter(s) x " << study->trials << " run(s)\n";
     return 0;
   }
   const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);
@@ -238,7 +261,7 @@ std::pair<json, std::string> summary_of(const ExperimentSpec& spec, const std::s
   return {summary, md};
 }
 
-int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const std::string& command) {
+po::options_description run_options() {
   po::options_description opts("foresight run");
   experiment_options(opts);
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -247,9 +270,14 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
       "force", "overwrite an existing results database")(
       "resume", "add the rows an existing results database lacks (after a crash)")(
       "shard", po::value<std::string>(), "run only share K of N of the trials (K/N, 1-based)")(
-      "quiet,q", "no progress output")(
+      "quiet,q", "quiet: no progress and no tables (errors only)")(
       "record", po::value<int>()->default_value(0),
       "store the per-tick episodes of the first N trials of every configuration (docs/report.md)");
+  return opts;
+}
+
+int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const std::string& command) {
+  const po::options_description opts = run_options();
   po::variables_map vm;
   if (!parse_experiment_command(args, opts, vm)) return 0;
   const int record = vm["record"].as<int>();
@@ -298,7 +326,9 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     for (const char* f : {"results.db", "results.db-wal", "results.db-shm", "summary.json", "summary.md"})
       fs::remove(out / f, ec);
 
-  ProgressReporter reporter(::isatty(STDERR_FILENO) != 0);
+  // What progress counts: a run is one method on one trial (planning) or one filter on one run of a
+  // scenario (tracking); a pedestrian study scores (scene, filter) pairs.
+  ProgressReporter reporter(::isatty(STDERR_FILENO) != 0, study.pedestrians ? "(scene, filter) pairs" : "runs");
   ProgressFn progress;
   if (!vm.count("quiet")) progress = [&](long long d, long long t) { reporter(d, t); };
   json summary;
@@ -324,19 +354,24 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   }
   write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   write_file_atomic(out / "summary.md", md);
-  std::cout << md;
+  if (!vm.count("quiet")) std::cout << md;
   return 0;
 }
 
-int cmd_merge(const std::vector<std::string>& args) {
+po::options_description merge_options() {
   po::options_description opts("foresight merge");
   opts.add_options()("help,h", "this help")("force", "overwrite OUT.db")(
       "files", po::value<std::vector<std::string>>(), "OUT.db IN.db...");
+  return opts;
+}
+
+int cmd_merge(const std::vector<std::string>& args) {
+  const po::options_description opts = merge_options();
   po::positional_options_description pos;
   pos.add("files", -1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << "usage: foresight merge OUT.db IN.db... [--force]\n" << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   const auto files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>{};
@@ -347,14 +382,19 @@ int cmd_merge(const std::vector<std::string>& args) {
   return 0;
 }
 
-int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
-  po::options_description opts("foresight summary");
+po::options_description dir_options(const char* caption) {
+  po::options_description opts(caption);
   opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory");
+  return opts;
+}
+
+int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = dir_options("foresight summary");
   po::positional_options_description pos;
   pos.add("dir", 1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << "usage: foresight summary DIR\n" << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   if (!vm.count("dir")) throw Usage("missing the results directory");
@@ -378,29 +418,45 @@ int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
   return 0;
 }
 
-int cmd_export(const std::vector<std::string>& args) {
+po::options_description export_options() {
   po::options_description opts("foresight export");
   opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
-      "csv", po::value<std::string>(), "one CSV row per trial and method (RFC 4180)")(
+      "csv", po::value<std::string>(), "one CSV row per trial and method, typed columns (docs/analysis.md)")(
+      "csv-calls", po::value<std::string>(), "one CSV row per planning call (planning experiments)")(
       "ompl", po::value<std::string>(), "a directory of OMPL benchmark logs, one per configuration");
+  return opts;
+}
+
+int cmd_export(const std::vector<std::string>& args) {
+  const po::options_description opts = export_options();
   po::positional_options_description pos;
   pos.add("dir", 1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << "usage: foresight export DIR (--csv FILE | --ompl OUTDIR)\n" << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   if (!vm.count("dir")) throw Usage("missing the results directory");
-  if (!vm.count("csv") && !vm.count("ompl")) throw Usage("export needs --csv FILE or --ompl OUTDIR");
+  if (!vm.count("csv") && !vm.count("csv-calls") && !vm.count("ompl"))
+    throw Usage("export needs --csv FILE, --csv-calls FILE or --ompl OUTDIR");
   const std::string db = (fs::path(vm["dir"].as<std::string>()) / "results.db").string();
   if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
-  if (vm.count("csv")) export_csv(db, vm["csv"].as<std::string>());
+  // Refuse what makes no sense before writing anything.
+  const std::string kind = results_kind(db);
+  if (kind != "planning" && vm.count("ompl"))
+    throw InputError(db, "holds a " + kind + " study, which has no planner runs: --ompl is for planning experiments "
+                         "(use --csv)");
+  if (kind != "planning" && vm.count("csv-calls"))
+    throw InputError(db, "holds a " + kind + " study, which makes no planning calls: --csv-calls is for planning "
+                         "experiments (use --csv)");
+  if (vm.count("csv")) export_tidy_csv(db, vm["csv"].as<std::string>());
+  if (vm.count("csv-calls")) export_calls_csv(db, vm["csv-calls"].as<std::string>());
   if (vm.count("ompl"))
     for (const auto& f : export_ompl(db, vm["ompl"].as<std::string>())) std::cout << f << "\n";
   return 0;
 }
 
-int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description track_options() {
   po::options_description opts("foresight track");
   opts.add_options()("help,h", "this help")("estimator,e", po::value<std::string>(),
                                             "filter: kf, ekf, ukf, aukf or pf")(
@@ -411,9 +467,14 @@ int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
       "dt", po::value<double>()->default_value(0.0),
       "prediction step, s (default: each id's last sampling interval)")(
       "sensor", po::value<std::string>(), "sensor position X,Y for range and bearing");
+  return opts;
+}
+
+int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = track_options();
   const po::variables_map vm = parse(args, opts, {});
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, {});
     return 0;
   }
   TrackOptions o;
@@ -439,16 +500,21 @@ int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
 }
 
 // foresight baseline check|update BASELINE.json DIR...
-int cmd_baseline(const std::vector<std::string>& args) {
-  po::options_description opts("foresight baseline check|update BASELINE.json DIR...");
+po::options_description baseline_options() {
+  po::options_description opts("foresight baseline");
   opts.add_options()("help,h", "this help")("action", po::value<std::string>(), "check or update")(
       "baseline", po::value<std::string>(), "baseline file (JSON)")(
       "dirs", po::value<std::vector<std::string>>(), "results directories");
+  return opts;
+}
+
+int cmd_baseline(const std::vector<std::string>& args) {
+  const po::options_description opts = baseline_options();
   po::positional_options_description pos;
   pos.add("action", 1).add("baseline", 1).add("dirs", -1);
   const po::variables_map vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   if (!vm.count("action")) throw Usage("baseline: missing check or update");
@@ -546,7 +612,7 @@ bool parse_dir_command(const std::vector<std::string>& args, const po::options_d
   pos.add("dir", 1);
   vm = parse(args, opts, pos);
   if (!vm.count("help")) return true;
-  std::cout << opts;
+  print_help(std::cout, opts, pos);
   return false;
 }
 
@@ -567,10 +633,15 @@ RecordedTrial recorded_trial(const po::variables_map& vm, const Plugins& plugins
   return rt;
 }
 
-int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description replay_options() {
   po::options_description opts("foresight replay");
   trial_options(opts);
   opts.add_options()("method", po::value<std::string>(), "one method's label (default: every method)");
+  return opts;
+}
+
+int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = replay_options();
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
   const RecordedTrial rt = recorded_trial(vm, plugins);
@@ -619,13 +690,12 @@ int cmd_replay(const std::vector<std::string>& args, const Plugins& plugins) {
 }
 
 int cmd_report(const std::vector<std::string>& args) {
-  po::options_description opts("foresight report");
-  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory");
+  const po::options_description opts = dir_options("foresight report");
   po::positional_options_description pos;
   pos.add("dir", 1);
   const po::variables_map vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   if (!vm.count("dir")) throw Usage("missing the results directory");
@@ -641,18 +711,37 @@ int cmd_report(const std::vector<std::string>& args) {
   return 0;
 }
 
-int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description render_options() {
   po::options_description opts("foresight render");
   trial_options(opts);
   opts.add_options()("methods", po::value<std::string>(), "comma-separated method labels (default: every method)")(
-      "out,o", po::value<std::string>(), "FIG.svg or FIG.png");
+      "out,o", po::value<std::string>(), "FIG.pdf, FIG.svg or FIG.png")(
+      "size", po::value<std::string>(), "WxH with an optional unit px, in, cm, mm, pt (default: the paper's layout)")(
+      "dpi", po::value<std::string>()->default_value("96"), "PNG resolution, dots per inch")(
+      "ticks", po::value<std::string>(), "the window of ticks A:B drawn (A: for the rest; default: all)")(
+      "snapshots", po::value<int>()->default_value(4), "ticks of the window at which obstacles and robots are drawn");
+  return opts;
+}
+
+// --size and --dpi of a figure command.
+void figure_options(const po::variables_map& vm, FigureSize& size, double& dpi) {
+  if (vm.count("size")) size = parse_size(vm["size"].as<std::string>(), "--size");
+  dpi = parse_dpi(vm["dpi"].as<std::string>(), "--dpi");
+}
+
+int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = render_options();
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
   if (!vm.count("dir")) throw Usage("missing the results directory");
-  if (!vm.count("out")) throw Usage("missing --out FIG.svg|FIG.png");
+  if (!vm.count("out")) throw Usage("missing --out FIG.pdf|FIG.svg|FIG.png");
   const std::string out = vm["out"].as<std::string>();
-  const std::string ext = fs::path(out).extension().string();
-  if (ext != ".svg" && ext != ".png") throw InputError(out, "expected a file name ending in .svg or .png");
+  if (figure_format(out).empty()) throw InputError(out, "expected a file name ending in .pdf, .svg or .png");
+  FigureOptions fo;
+  figure_options(vm, fo.size, fo.dpi);
+  if (vm.count("ticks")) parse_ticks(vm["ticks"].as<std::string>(), "--ticks", fo);
+  fo.snapshots = vm["snapshots"].as<int>();
+  if (fo.snapshots < 0 || fo.snapshots > 50) throw InputError("--snapshots", "expected 0 to 50");
   const RecordedTrial rt = recorded_trial(vm, plugins);
   const std::string& db = rt.db;
   const ExperimentSpec& spec = rt.spec;
@@ -678,8 +767,124 @@ int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
     labels.push_back(spec.methods[static_cast<size_t>(m)]);
   }
   write_figure(out, episodes, labels,
-               spec.name + " · " + spec.configs[static_cast<size_t>(config)].label + " · trial " + std::to_string(trial));
+               spec.name + " · " + spec.configs[static_cast<size_t>(config)].label + " · trial " + std::to_string(trial),
+               fo);
   std::cout << "wrote " << out << "\n";
+  return 0;
+}
+
+po::options_description plot_options() {
+  po::options_description opts("foresight plot");
+  opts.add_options()("help,h", "this help")("dir", po::value<std::string>(), "results directory")(
+      "list", "list the figures (name, section, caption)")("figure,f", po::value<std::string>(), "the figure's name")(
+      "out,o", po::value<std::string>(), "F.pdf, F.svg or F.png")(
+      "size", po::value<std::string>(), "WxH with an optional unit px, in, cm, mm, pt (default: the report's)")(
+      "dpi", po::value<std::string>()->default_value("96"), "PNG resolution, dots per inch");
+  return opts;
+}
+
+// foresight plot DIR --figure NAME --out F.pdf: one of the report's figures alone.
+int cmd_plot(const std::vector<std::string>& args) {
+  const po::options_description opts = plot_options();
+  po::variables_map vm;
+  if (!parse_dir_command(args, opts, vm)) return 0;
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  const std::string dir = vm["dir"].as<std::string>();
+  if (!vm.count("list") && !vm.count("figure")) throw Usage("plot needs --figure NAME (--list shows the names)");
+  if (vm.count("figure") && !vm.count("out")) throw Usage("missing --out F.pdf|F.svg|F.png");
+  FigureSize size;
+  double dpi = 96;
+  figure_options(vm, size, dpi);
+  std::string out;
+  if (vm.count("out")) {
+    out = vm["out"].as<std::string>();
+    if (figure_format(out).empty()) throw InputError(out, "expected a file name ending in .pdf, .svg or .png");
+  }
+  const auto figures = report_figures(dir);
+  if (vm.count("list")) {
+    for (const auto& f : figures) std::cout << f.name << "\t" << f.section << "\t" << f.caption << "\n";
+    if (!vm.count("figure")) return 0;
+  }
+  const std::string name = vm["figure"].as<std::string>();
+  std::vector<std::string> names;
+  for (const auto& f : figures) {
+    names.push_back(f.name);
+    if (f.name != name) continue;
+    write_drawing(out, size.width > 0 ? size : f.size, dpi, f.draw);
+    std::cout << "wrote " << out << "\n";
+    return 0;
+  }
+  const std::string hint = nearest(name, names);
+  throw InputError("--figure", "no figure '" + name + "' in " + dir + (hint.empty() ? "" : " (did you mean '" + hint + "'?)") +
+                                   "; 'foresight plot " + dir + " --list' lists them");
+}
+
+po::options_description completion_command_options() {
+  po::options_description opts("foresight completion");
+  opts.add_options()("help,h", "this help")("shell", po::value<std::string>(), "bash or zsh");
+  return opts;
+}
+
+// The commands as shell completion sees them: the option tables above and the registry's names.
+std::vector<CompletionCommand> completion_commands(const Plugins& plugins) {
+  auto names = [](const PluginTable& t) {
+    std::string w;
+    for (const auto* p : t.plugins()) w += (w.empty() ? "" : " ") + p->name;
+    return "words:" + w;
+  };
+  const ValueKind estimators = names(plugins.estimators), planners = names(plugins.planners);
+  const std::map<std::string, ValueKind> values = {
+      {"out", "dir"}, {"experiment", "file:json"}, {"csv", "file"}, {"csv-calls", "file"}, {"ompl", "dir"},
+      {"measurements", "file:csv"}, {"map", "file"}, {"estimator", estimators}, {"planner", planners},
+      {"connectivity", "words:4 8"}, {"shell", "words:bash zsh"}};
+  std::map<std::string, ValueKind> figure_values = values;
+  figure_values["out"] = "file";
+  const std::vector<std::string> hidden = {"experiment", "dir", "files", "action", "baseline", "dirs", "scen", "shell"};
+  struct Entry {
+    const char* name;
+    const char* summary;
+    po::options_description opts;
+    ValueKind positional;
+    bool figure;
+  };
+  const std::vector<Entry> entries = {
+      {"run", "run an experiment into a results directory", run_options(), "file:json", false},
+      {"validate", "check an experiment file and count its runs", validate_options(), "file:json", false},
+      {"replay", "re-run one recorded trial and compare", replay_options(), "dir", false},
+      {"report", "write DIR/report.html", dir_options("foresight report"), "dir", false},
+      {"plot", "write one of the report's figures", plot_options(), "dir", true},
+      {"render", "write Figure 1 of one trial", render_options(), "dir", true},
+      {"merge", "combine shards' databases", merge_options(), "file:db", false},
+      {"summary", "rewrite DIR/summary.json and summary.md", dir_options("foresight summary"), "dir", false},
+      {"export", "tidy CSV or OMPL logs of a results directory", export_options(), "dir", false},
+      {"baseline", "check or update a baseline", baseline_options(), "words:check update", false},
+      {"list", "the registered plugins and their parameters", list_options(), "", false},
+      {"track", "run a filter over a measurement file", track_options(), "", false},
+      {"plan", "plan on a map file", plan_options(), "", false},
+      {"scen", "run a MovingAI scenario file", scen_options(), "file:scen", false},
+      {"completion", "print a shell completion script", completion_command_options(), "words:bash zsh", false}};
+  std::vector<CompletionCommand> out;
+  for (const auto& e : entries)
+    out.push_back({e.name, e.summary, completion_options(e.opts, e.figure ? figure_values : values, hidden), e.positional});
+  return out;
+}
+
+int cmd_completion(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = completion_command_options();
+  po::positional_options_description pos;
+  pos.add("shell", 1);
+  const auto vm = parse(args, opts, pos);
+  if (vm.count("help")) {
+    print_help(std::cout, opts, pos);
+    std::cout << "Install: foresight completion bash > ~/.local/share/bash-completion/completions/foresight\n"
+                 "         foresight completion zsh > \"${fpath[1]}/_foresight\"\n";
+    return 0;
+  }
+  if (!vm.count("shell")) throw Usage("completion needs a shell: bash or zsh");
+  const std::string shell = vm["shell"].as<std::string>();
+  if (shell == "bash") std::cout << bash_completion(completion_commands(plugins));
+  else if (shell == "zsh") std::cout << zsh_completion(completion_commands(plugins));
+  else throw Usage("completion: expected bash or zsh, got '" + shell + "'");
   return 0;
 }
 
@@ -702,6 +907,8 @@ int main(int argc, char** argv) {
     if (cmd == "replay") return cmd_replay(args, plugins);
     if (cmd == "report") return cmd_report(args);
     if (cmd == "render") return cmd_render(args, plugins);
+    if (cmd == "plot") return cmd_plot(args);
+    if (cmd == "completion") return cmd_completion(args, plugins);
     if (cmd == "list") return cmd_list(args, plugins);
     if (cmd == "track") return cmd_track(args, plugins);
     if (cmd == "baseline") return cmd_baseline(args);
@@ -711,7 +918,11 @@ int main(int argc, char** argv) {
       std::cout << kUsage;
       return 0;
     }
-    throw Usage("unknown command '" + cmd + "'");
+    const std::vector<std::string> commands = {"run", "validate", "merge", "summary", "export", "replay", "report",
+                                               "render", "plot", "list", "track", "baseline", "plan", "scen",
+                                               "completion"};
+    const std::string hint = nearest(cmd, commands);
+    throw Usage("unknown command '" + cmd + "'" + (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
   } catch (const Usage& e) {
     std::cerr << "foresight: " << one_line(e.what()) << " (foresight --help lists the commands)\n";
     return 2;

@@ -1,9 +1,12 @@
 #include "experiments/report.hpp"
 
+#include <cmark-gfm-core-extensions.h>
+#include <cmark-gfm.h>
 #include <sqlite3.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -13,6 +16,8 @@
 #include "core/error.hpp"
 #include "experiments/episode.hpp"
 #include "experiments/spec.hpp"
+#include "experiments/report/figures.hpp"
+#include "experiments/report/format.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,7 +30,9 @@ h1{margin-bottom:0}.meta{color:#666;margin-top:.2em}
 table{border-collapse:collapse;margin:.5em 0 1em;font-size:13px}
 td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f2f2f2}
 td:first-child,th:first-child{text-align:left}
-.charts{display:flex;flex-wrap:wrap;gap:8px}figure{margin:0;border:1px solid #eee}
+.charts{display:flex;flex-wrap:wrap;gap:8px}figure{margin:0;border:1px solid #eee;max-width:100%}
+figcaption{font-size:12px;color:#444;padding:2px 6px 6px;max-width:560px}figcaption code{font-size:11px}
+figure svg{max-width:100%;height:auto}
 #panels{display:flex;flex-wrap:wrap;gap:10px}.panel{border:1px solid #ddd;padding:4px}
 .panel h3{margin:2px 0;font-size:14px}.panel .state{font-size:12px;color:#444;height:1.3em}
 .controls{margin:.5em 0}#status{display:none}#status[data-state=js-error]{display:block;color:#b00}
@@ -135,19 +142,6 @@ double num(const json& g, const std::string& key) {
   return v.is_number() ? v.get<double>() : std::nan("");
 }
 
-// The 95 % interval of metric `key` of a group: "<key>_ci95" when present,
-// else the older keys (failure_rate_ci95, path_length_ci95_half).
-std::pair<double, double> interval(const json& g, const std::string& key) {
-  const std::string ci = key + "_ci95";
-  if (g.contains(ci) && g[ci].is_array() && g[ci].size() == 2 && g[ci][0].is_number() && g[ci][1].is_number())
-    return {g[ci][0].get<double>(), g[ci][1].get<double>()};
-  if (key == "path_length_mean") {
-    const double m = num(g, key), h = num(g, "path_length_ci95_half");
-    if (std::isfinite(h)) return {m - h, m + h};
-  }
-  return {std::nan(""), std::nan("")};
-}
-
 std::string fmt(double v, int digits) {
   if (!std::isfinite(v)) return "–";
   char b[64];
@@ -156,66 +150,21 @@ std::string fmt(double v, int digits) {
   return b;
 }
 
-// Markdown of summary.md (headings, pipe tables, paragraphs) as HTML.
+// Markdown of summary.md as HTML: cmark-gfm (GitHub's CommonMark with its
+// table extension; raw HTML in the text is not passed through).
 std::string markdown_html(const std::string& md) {
-  std::string html, para;
-  std::istringstream in(md);
-  std::string line;
-  bool in_table = false, header = false;
-  auto flush_para = [&]() {
-    if (!para.empty()) html += "<p>" + xml_escape(para) + "</p>\n";
-    para.clear();
-  };
-  auto cells = [](const std::string& l) {
-    std::vector<std::string> out;
-    std::string cur;
-    for (size_t i = 1; i < l.size(); ++i) {
-      if (l[i] == '|') {
-        out.push_back(cur);
-        cur.clear();
-      } else {
-        cur += l[i];
-      }
-    }
-    for (auto& c : out) {
-      while (!c.empty() && c.front() == ' ') c.erase(c.begin());
-      while (!c.empty() && c.back() == ' ') c.pop_back();
-    }
-    return out;
-  };
-  while (std::getline(in, line)) {
-    if (!line.empty() && line[0] == '|') {
-      flush_para();
-      if (!in_table) {
-        html += "<table>";
-        in_table = true;
-        header = true;
-      }
-      if (line.find("---") != std::string::npos && line.find_first_not_of("|-: ") == std::string::npos) continue;
-      html += "<tr>";
-      for (const auto& c : cells(line)) html += (header ? "<th>" : "<td>") + xml_escape(c) + (header ? "</th>" : "</td>");
-      html += "</tr>\n";
-      header = false;
-      continue;
-    }
-    if (in_table) {
-      html += "</table>\n";
-      in_table = false;
-    }
-    if (line.empty()) {
-      flush_para();
-    } else if (line[0] == '#') {
-      flush_para();
-      const size_t level = std::min<size_t>(line.find_first_not_of('#'), 4);
-      const std::string h = "h" + std::to_string(level + 1);
-      html += "<" + h + ">" + xml_escape(line.substr(line.find_first_not_of("# "))) + "</" + h + ">\n";
-    } else {
-      para += (para.empty() ? "" : " ") + line;
-    }
-  }
-  if (in_table) html += "</table>\n";
-  flush_para();
-  return html;
+  cmark_gfm_core_extensions_ensure_registered();
+  cmark_parser* parser = cmark_parser_new(CMARK_OPT_DEFAULT);
+  if (cmark_syntax_extension* table = cmark_find_syntax_extension("table"))
+    cmark_parser_attach_syntax_extension(parser, table);
+  cmark_parser_feed(parser, md.data(), md.size());
+  cmark_node* doc = cmark_parser_finish(parser);
+  char* html = cmark_render_html(doc, CMARK_OPT_DEFAULT, cmark_parser_get_syntax_extensions(parser));
+  std::string out = html ? html : "";
+  std::free(html);
+  cmark_node_free(doc);
+  cmark_parser_free(parser);
+  return out;
 }
 
 std::string stars(double p) {
@@ -234,166 +183,40 @@ std::string comparisons_html(const json& s) {
                   "per call and path length (Wilcoxon signed-rank: median of a − b, rank-biserial correlation). "
                   "p-values Holm-adjusted; * p<0.05, ** p<0.01, *** p<0.001.</p>\n<table><tr><th>configuration</th>"
                   "<th>a</th><th>b</th><th>failures a only / b only</th><th>odds ratio</th><th>p (Holm)</th>"
-                  "<th>planning time median a−b, ms</th><th>r</th><th>p (Holm)</th><th>path length median a−b</th>"
+                  "<th>planning time per call, median a−b</th><th>r</th><th>p (Holm)</th><th>path length median a−b</th>"
                   "<th>r</th><th>p (Holm)</th></tr>\n";
   for (const auto& c : s["comparisons"]) {
     const int ci = c.value("config", 0);
     const json f = c.value("failure", json::object()), t = c.value("planning_time_ms", json::object()),
                l = c.value("path_length", json::object());
-    auto p = [&](const json& g) { return fmt(num(g, "p_holm"), 3) + " " + stars(num(g, "p_holm")); };
+    auto p = [&](const json& g) { return xml_escape(p_value(num(g, "p_holm"))) + " " + stars(num(g, "p_holm")); };
     h += "<tr><td>" + xml_escape(labels.count(ci) ? labels[ci] : std::to_string(ci)) + "</td><td>" +
          xml_escape(c.value("a", "")) + "</td><td>" + xml_escape(c.value("b", "")) + "</td><td>" +
          fmt(num(f, "a_only"), 0) + " / " + fmt(num(f, "b_only"), 0) + "</td><td>" + fmt(num(f, "odds_ratio"), 2) +
-         "</td><td>" + p(f) + "</td><td>" + fmt(num(t, "median_diff"), 3) + "</td><td>" +
+         "</td><td>" + p(f) + "</td><td>" + duration_ms(num(t, "median_diff")) + "</td><td>" +
          fmt(num(t, "rank_biserial"), 2) + "</td><td>" + p(t) + "</td><td>" + fmt(num(l, "median_diff"), 2) +
          "</td><td>" + fmt(num(l, "rank_biserial"), 2) + "</td><td>" + p(l) + "</td></tr>\n";
   }
   return h + "</table>\n";
 }
 
-const json* find_group(const json& s, const std::string& config, const std::string& method) {
-  for (const auto& g : s["groups"])
-    if (g["config"].value("label", "") == config && g.value("method", "") == method) return &g;
-  return nullptr;
-}
-
-struct Metric {
-  const char* key;
-  const char* title;
-  double scale;
-};
-const Metric kMetrics[] = {{"failure_rate", "Failure rate, %", 100},
-                           {"planning_time_ms_mean", "Planning time per call, ms", 1},
-                           {"path_length_mean", "Path length (successful trials), cells", 1}};
-
-Series metric_series(const json& s, const std::string& method, const std::vector<std::string>& configs,
-                     const Metric& m) {
-  Series ser{method, {}, {}, {}};
-  for (const auto& c : configs) {
-    const json* g = find_group(s, c, method);
-    const double v = g ? num(*g, m.key) : std::nan("");
-    const auto ci = g ? interval(*g, m.key) : std::pair{std::nan(""), std::nan("")};
-    ser.y.push_back(v * m.scale);
-    ser.lo.push_back(ci.first * m.scale);
-    ser.hi.push_back(ci.second * m.scale);
-  }
-  return ser;
-}
-
-// Charts of a planning experiment's summary.json.
-std::string planning_charts(const json& s) {
-  std::vector<std::string> methods;
-  for (const auto& m : s.value("methods", json::array())) methods.push_back(m.get<std::string>());
-  std::vector<std::string> configs;
-  std::vector<json> overrides;
-  for (const auto& c : s.value("configs", json::array())) {
-    configs.push_back(c.value("label", ""));
-    overrides.push_back(c.value("overrides", json::object()));
-  }
-  if (methods.empty() || configs.empty()) return "";
-  std::string h = "<h2>Per configuration</h2>\n<p>Bars: the group's value; whiskers: its 95 % interval "
-                  "(failure rate: Wilson; means: bootstrap when summary.json has it, else the normal "
-                  "approximation).</p>\n<div class=\"charts\">";
-  for (const auto& m : kMetrics) {
-    std::vector<Series> series;
-    for (const auto& meth : methods) series.push_back(metric_series(s, meth, configs, m));
-    h += "<figure>" + bar_chart(m.title, m.title, configs, series) + "</figure>";
-  }
-  h += "</div>\n";
-  // Metrics against each swept parameter, the other parameters held at each of their combinations.
-  std::set<std::string> params;
-  for (const auto& o : overrides)
-    for (auto it = o.begin(); it != o.end(); ++it)
-      if (it.value().is_number()) params.insert(it.key());
-  for (const auto& p : params) {
-    std::map<std::string, std::vector<size_t>> by_rest;  // the other overrides -> configs
-    for (size_t c = 0; c < overrides.size(); ++c) {
-      if (!overrides[c].contains(p) || !overrides[c][p].is_number()) continue;
-      json rest = overrides[c];
-      rest.erase(p);
-      by_rest[rest.dump()].push_back(c);
+// The figures of report_figures(), under their sections, each with its
+// caption and the command that writes it alone.
+std::string figures_html(const std::string& dir) {
+  std::string h, section;
+  bool open = false;
+  for (const auto& f : report_figures(dir)) {
+    if (f.section != section) {
+      if (open) h += "</div>\n";
+      section = f.section;
+      h += "<h2>" + xml_escape(section) + "</h2>\n<div class=\"charts\">";
+      open = true;
     }
-    h += "<h2>Against " + xml_escape(p) + "</h2>\n<div class=\"charts\">";
-    int shown = 0;
-    for (const auto& [rest, cs] : by_rest) {
-      if (cs.size() < 2) continue;
-      if (++shown > 4) {
-        h += "<p>(" + std::to_string(by_rest.size() - 4) + " more combinations of the other parameters not shown)</p>";
-        break;
-      }
-      std::vector<size_t> order = cs;
-      std::sort(order.begin(), order.end(),
-                [&](size_t a, size_t b) { return overrides[a][p].get<double>() < overrides[b][p].get<double>(); });
-      std::vector<double> x;
-      std::vector<std::string> labels;
-      for (size_t c : order) {
-        x.push_back(overrides[c][p].get<double>());
-        labels.push_back(configs[c]);
-      }
-      for (const auto& m : kMetrics) {
-        std::vector<Series> series;
-        for (const auto& meth : methods) series.push_back(metric_series(s, meth, labels, m));
-        const std::string sub = rest == "{}" ? "" : " · " + rest;
-        h += "<figure>" + line_chart(m.title + sub, p, m.title, x, series) + "</figure>";
-      }
-    }
-    h += "</div>\n";
+    h += "<figure id=\"fig-" + xml_escape(f.name) + "\">" + svg_drawing(f.size, f.draw) + "<figcaption>" +
+         xml_escape(f.caption) + " <code>foresight plot DIR --figure " + xml_escape(f.name) +
+         " --out " + xml_escape(f.name) + ".pdf</code></figcaption></figure>";
   }
-  return h;
-}
-
-// Charts of a tracking study's summary.json.
-std::string tracking_charts(const json& s) {
-  std::vector<std::string> scenarios, filters;
-  for (const auto& g : s["groups"]) {
-    const std::string sc = g["config"].value("label", ""), f = g.value("method", "");
-    if (std::find(scenarios.begin(), scenarios.end(), sc) == scenarios.end()) scenarios.push_back(sc);
-    if (std::find(filters.begin(), filters.end(), f) == filters.end()) filters.push_back(f);
-  }
-  std::string h = "<h2>Tracking: error against prediction horizon</h2>\n<p>Position RMSE of the current "
-                  "estimate (k = 0) and of k-step predictions (cells); whiskers at k = 0 and 10: 95 % intervals "
-                  "over runs.</p>\n<div class=\"charts\">";
-  const std::vector<double> ks = {0, 1, 5, 10};
-  for (const auto& sc : scenarios) {
-    std::vector<Series> series;
-    for (const auto& f : filters) {
-      const json* g = find_group(s, sc, f);
-      Series ser{f, {}, {}, {}};
-      if (g && num(*g, "trials") > 0) {
-        const double r0 = num(*g, "rmse_mean"), r10 = num(*g, "pred_rmse_10_mean");
-        const double h0 = num(*g, "rmse_ci95_half"), h10 = num(*g, "pred_rmse_10_ci95_half");
-        ser.y = {r0, num(*g, "pred_rmse_1_mean"), num(*g, "pred_rmse_5_mean"), r10};
-        ser.lo = {r0 - h0, std::nan(""), std::nan(""), r10 - h10};
-        ser.hi = {r0 + h0, std::nan(""), std::nan(""), r10 + h10};
-      }
-      series.push_back(ser);
-    }
-    h += "<figure>" + line_chart(sc + ": RMSE against horizon", "prediction horizon k, steps", "RMSE, cells", ks,
-                                 series, LineOptions{{0, 0}, true, {}}) +
-         "</figure>";
-  }
-  h += "</div>\n<h2>Tracking: consistency and cost</h2>\n<p>Mean NEES of (position, velocity) per run; the "
-       "green band is the 95 % chi-square band of one step's NEES with 4 degrees of freedom [" +
-       fmt(chi2_quantile(0.025, 4), 3) + ", " + fmt(chi2_quantile(0.975, 4), 2) +
-       "]; a consistent filter's mean lies near 4. Time per predict + update: median, µs.</p>\n<div class=\"charts\">";
-  std::vector<double> x;
-  for (size_t i = 0; i < scenarios.size(); ++i) x.push_back(static_cast<double>(i));
-  std::vector<Series> nees, us;
-  for (const auto& f : filters) {
-    Series n{f, {}, {}, {}}, u{f, {}, {}, {}};
-    for (const auto& sc : scenarios) {
-      const json* g = find_group(s, sc, f);
-      n.y.push_back(g ? num(*g, "nees_mean") : std::nan(""));
-      u.y.push_back(g ? num(*g, "step_us_median") : std::nan(""));
-    }
-    nees.push_back(n);
-    us.push_back(u);
-  }
-  h += "<figure>" +
-       line_chart("NEES by scenario", "scenario", "mean NEES", x, nees,
-                  LineOptions{{chi2_quantile(0.025, 4), chi2_quantile(0.975, 4)}, true, scenarios}) +
-       "</figure>";
-  h += "<figure>" + bar_chart("Time per update, µs", "µs (median)", scenarios, us) + "</figure></div>\n";
+  if (open) h += "</div>\n";
   return h;
 }
 
@@ -554,7 +377,7 @@ std::string make_report(const std::string& dir, const ReportOptions& options, Re
     if (text.rfind("# ", 0) == 0 && at != std::string::npos) text = text.substr(at + 1);
     body += markdown_html(text);
   }
-  body += "</section>\n<section id=\"charts\">" + (tracking ? tracking_charts(s) : planning_charts(s)) + "</section>\n";
+  body += "</section>\n<section id=\"charts\">" + figures_html(dir) + "</section>\n";
   std::string html = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" +
                      xml_escape(s.value("experiment", "report")) + " — foresight report</title><style>" + kStyle +
                      "</style><script>window.onerror=function(m,u,l){var s=document.getElementById('status');"

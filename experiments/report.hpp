@@ -15,6 +15,7 @@
 
 #include "core/params.hpp"
 #include "experiments/plot.hpp"
+#include "experiments/report/figure.hpp"
 
 namespace foresight::experiments {
 
@@ -35,16 +36,34 @@ std::string make_report(const std::string& dir, const ReportOptions& options, Re
 /// its 95 % ellipse [x, y, a, b, angle in degrees] (covariance_ellipse).
 json viewer_episode(const json& episode);
 
-/// One trial's Figure 1 on `canvas` of figure_size(): `episodes[i]` is method
-/// `labels[i]`'s episode of the same trial (same map and obstacles).
-void draw_figure(Canvas& canvas, const std::vector<json>& episodes, const std::vector<std::string>& labels,
-                 const std::string& title);
-/// Width and height in pixels of draw_figure's picture for a width x height grid.
-std::pair<double, double> figure_size(int width, int height);
+/// How Figure 1 is drawn: its size (0 x 0: the paper's layout, cells of
+/// 3 to 16 pixels for the map's larger side to span about 720), the PNG
+/// resolution, and the window of ticks shown: the robots' paths and the
+/// obstacles' tracks from tick `from` to `to` (-1: the last), with every
+/// obstacle and robot drawn where it was at `snapshots` ticks evenly spread
+/// over the window, fainter the earlier.
+struct FigureOptions {
+  FigureSize size{0, 0};
+  double dpi = 96;
+  int from = 0, to = -1;
+  int snapshots = 4;
+};
 
-/// Writes the figure to `path`: SVG when it ends in .svg, PNG (Cairo) when in
-/// .png; to a temporary file renamed into place. Throws InputError.
+/// Parses "A:B" (ticks, 0 <= A <= B; B may be empty for the last) into
+/// options.from and options.to. Throws InputError naming `where`.
+void parse_ticks(const std::string& text, const std::string& where, FigureOptions& options);
+
+/// One trial's Figure 1 on `canvas` of `size`: `episodes[i]` is method
+/// `labels[i]`'s episode of the same trial (same map and obstacles).
+void draw_figure(Canvas& canvas, FigureSize size, const std::vector<json>& episodes,
+                 const std::vector<std::string>& labels, const std::string& title, const FigureOptions& options);
+/// The paper's layout: the size in pixels for a width x height grid.
+FigureSize figure_size(int width, int height);
+
+/// Writes the figure to `path`: .svg, .pdf or .png (experiments/report/figure.hpp);
+/// to a temporary file renamed into place. Throws InputError.
 void write_figure(const std::string& path, const std::vector<json>& episodes,
-                  const std::vector<std::string>& labels, const std::string& title);
+                  const std::vector<std::string>& labels, const std::string& title,
+                  const FigureOptions& options = {});
 
 }  // namespace foresight::experiments

@@ -138,26 +138,37 @@ std::string duration_text(double s) {
 }
 }  // namespace
 
-ProgressReporter::ProgressReporter(bool terminal) : terminal_(terminal), start_(now_s()) {}
+ProgressReporter::ProgressReporter(bool terminal, std::string unit)
+    : terminal_(terminal), unit_(std::move(unit)), start_(now_s()), rate_t_(start_) {}
 
 void ProgressReporter::operator()(long long done, long long total) {
-  const double t = now_s(), elapsed = t - start_;
+  constexpr double kTau = 5.0;  // seconds
+  const double t = now_s();
   const bool last = done == total;
+  // The moving average takes every completed row, reported or not.
+  if (done > rate_done_ && t > rate_t_) {
+    const double inst = static_cast<double>(done - rate_done_) / (t - rate_t_);
+    const double w = rate_ > 0 ? 1 - std::exp(-(t - rate_t_) / kTau) : 1.0;
+    rate_ = w * inst + (1 - w) * rate_;
+    rate_done_ = done;
+    rate_t_ = t;
+  }
   if (!last && t - last_ < (terminal_ ? 0.1 : 5.0)) return;
   last_ = t;
-  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
-  const double left = rate > 0 ? static_cast<double>(total - done) / rate : NAN;
+  // No estimate before a second has passed and a row is done: the first rows say little.
+  const bool estimate = rate_ > 0 && t - start_ >= 1.0;
+  const std::string left = last ? "done" : estimate ? "about " + duration_text(static_cast<double>(total - done) / rate_) + " left"
+                                                    : "estimating";
   if (terminal_) {
     const int width = 30;
     const int fill = total ? static_cast<int>(width * done / total) : width;
     std::string bar(static_cast<size_t>(fill), '#');
     bar.resize(width, '.');
-    std::fprintf(stderr, "\r[%s] %lld/%lld trials  %.1f/s  %s left   ", bar.c_str(), done, total, rate,
-                 duration_text(left).c_str());
+    std::fprintf(stderr, "\r[%s] %lld/%lld %s  %.1f/s  %s   ", bar.c_str(), done, total, unit_.c_str(), rate_,
+                 left.c_str());
     if (last) std::fprintf(stderr, "\n");
   } else {
-    std::fprintf(stderr, "progress: %lld/%lld trials, %.1f/s, about %s left\n", done, total, rate,
-                 duration_text(left).c_str());
+    std::fprintf(stderr, "progress: %lld/%lld %s, %.1f/s, %s\n", done, total, unit_.c_str(), rate_, left.c_str());
   }
   std::fflush(stderr);
 }

@@ -54,12 +54,19 @@ long long run_missing(const Plugins& plugins, const ExperimentSpec& spec, int jo
 /// few seconds otherwise.
 class ProgressReporter {
  public:
-  explicit ProgressReporter(bool terminal);
+  /// `unit`: what `done` and `total` count ("runs": one method on one trial).
+  explicit ProgressReporter(bool terminal, std::string unit = "runs");
   void operator()(long long done, long long total);
 
  private:
   bool terminal_;
+  std::string unit_;
   double start_ = 0, last_ = -1e9;
+  // The rate: an exponential moving average of rows per second over the
+  // intervals between reports (time constant kTau), so the estimate follows
+  // the current pace instead of the slow first rows.
+  double rate_ = 0, rate_t_ = 0;
+  long long rate_done_ = 0;
 };
 
 /// `foresight list` output: text, JSON, or the Markdown reference of docs/experiments.md.

@@ -13,6 +13,7 @@
 #include "core/forecast.hpp"
 #include "core/timer.hpp"
 #include "worlds/map_file.hpp"
+#include "experiments/cli/options.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -44,10 +45,7 @@ std::string cell_text(Cell c) {
 
 po::variables_map parse(const std::vector<std::string>& args, const po::options_description& opts,
                         const po::positional_options_description& pos) {
-  po::variables_map vm;
-  po::store(po::command_line_parser(args).options(opts).positional(pos).run(), vm);
-  po::notify(vm);
-  return vm;
+  return parse_options(args, opts, pos);
 }
 
 std::vector<std::string> sets_of(const po::variables_map& vm) {
@@ -128,7 +126,7 @@ ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file,
   return rep;
 }
 
-int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description plan_options() {
   po::options_description opts("foresight plan");
   opts.add_options()("help,h", "this help")("map", po::value<std::string>(),
                                             "map file: MovingAI .map, or ROS map_server .yaml")(
@@ -139,9 +137,14 @@ int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
       "planner parameter key=value (repeatable)")(
       "connectivity", po::value<int>()->default_value(8), "4 or 8 (diagonals never cut corners)")(
       "json", "machine-readable output");
+  return opts;
+}
+
+int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = plan_options();
   const auto vm = parse(args, opts, {});
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, {});
     return 0;
   }
   for (const char* k : {"map", "start", "goal"})
@@ -203,7 +206,7 @@ int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins) {
   return 0;
 }
 
-int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
+po::options_description scen_options() {
   po::options_description opts("foresight scen");
   opts.add_options()("help,h", "this help")("scen", po::value<std::string>(),
                                             "MovingAI .scen file")(
@@ -211,11 +214,16 @@ int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
       "planner", po::value<std::string>()->default_value("astar"), "a registered planner")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "planner parameter key=value (repeatable)")("json", "machine-readable output");
+  return opts;
+}
+
+int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins) {
+  const po::options_description opts = scen_options();
   po::positional_options_description pos;
   pos.add("scen", 1);
   const auto vm = parse(args, opts, pos);
   if (vm.count("help")) {
-    std::cout << opts;
+    print_help(std::cout, opts, pos);
     return 0;
   }
   if (!vm.count("scen")) throw InputError("foresight scen", "missing the scenario file");

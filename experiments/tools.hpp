@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <boost/program_options/options_description.hpp>
+
 #include "experiments/plugins.hpp"
 
 namespace foresight::experiments {
@@ -57,6 +59,9 @@ ScenReport run_scenario(const Plugins& plugins, const std::string& scen_file, co
 /// the exit status (scen: 1 when a query mismatches) and throw InputError or
 /// boost::program_options errors for bad input.
 int cmd_plan(const std::vector<std::string>& args, const Plugins& plugins);
+/// Their option tables (for help and shell completion).
+boost::program_options::options_description plan_options();
+boost::program_options::options_description scen_options();
 int cmd_scen(const std::vector<std::string>& args, const Plugins& plugins);
 
 }  // namespace foresight::experiments

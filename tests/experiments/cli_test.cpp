@@ -66,7 +66,7 @@ TEST(Cli, RunWritesDatabaseAndSummaries) {
   // The printed tables include the paper column.
   EXPECT_THAT(r.out, HasSubstr("| configuration | A* | A* (paper) | UKF-A* | oracle |"));
   EXPECT_THAT(r.out, HasSubstr("### count=6"));
-  EXPECT_THAT(r.err, HasSubstr("progress: 24/24 trials"));
+  EXPECT_THAT(r.err, HasSubstr("progress: 24/24 runs"));
 }
 
 TEST(Cli, JobsDoNotChangeResults) {
