@@ -7,7 +7,7 @@ pkg_check_modules(CMARK REQUIRED IMPORTED_TARGET libcmark-gfm)
 find_path(CMARK_GFM_HEADERS cmark-gfm.h PATH_SUFFIXES cmark-gfm REQUIRED)
 add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp
             track.cpp tracking.cpp pedestrians.cpp tools.cpp results_io.cpp episode.cpp plot.cpp report.cpp render.cpp
-            report/format.cpp report/figure.cpp report/charts.cpp report/figures.cpp results/tidy.cpp cli/completion.cpp cli/options.cpp)
+            analysis/format.cpp report/figure.cpp report/charts.cpp report/figures.cpp results/tidy.cpp cli/completion.cpp cli/options.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners

@@ -204,22 +204,28 @@ int cmd_validate(const std::vector<std::string>& args, const Plugins& plugins) {
     return 0;
   }
   if (const auto& study = st.tracking) {
-    // A listed filter that will not run on a scenario is a problem of the file: exit 2.
-    int not_run = 0;
-    for (const auto& sc : study->scenarios)
-      for (size_t f = 0; f < sc.estimators.size(); ++f)
-        if (sc.estimators[f].is_null()) {
-          std::cerr << "foresight: " << study->file << ": filter '" << study->filters[f] << "' cannot run on scenario '"
-                    << sc.label << "': " << one_line(sc.not_applicable[f]) << "\n";
-          ++not_run;
-        }
-    if (not_run) {
-      std::cerr << "foresight: " << study->file << ": " << not_run
-                << " (scenario, filter) pair(s) cannot run; remove the filter or change the scenario\n";
-      return 2;
+    // A listed filter that runs on no scenario at all is a problem of the file: exit 2. Pairs that
+    // cannot run (the kf on a non-linear scenario) are listed; the study leaves them out by design.
+    int never = 0;
+    for (size_t f = 0; f < study->filters.size(); ++f) {
+      std::string why;
+      bool runs = false;
+      for (const auto& sc : study->scenarios) {
+        if (!sc.estimators[f].is_null()) runs = true;
+        else if (why.empty()) why = sc.label + ": " + sc.not_applicable[f];
+      }
+      if (runs || study->scenarios.empty()) continue;
+      std::cerr << "foresight: " << study->file << ": /filters/" << f << ": filter '" << study->filters[f]
+                << "' cannot run on any scenario (" << one_line(why) << ")\n";
+      ++never;
     }
+    if (never) return 2;
     std::cout << study->file << ": ok: tracking study, " << study->scenarios.size() << " scenario(s) x "
               << study->filters.size() << " filter(s) x " << study->trials << " run(s)\n";
+    for (const auto& sc : study->scenarios)
+      for (size_t f = 0; f < sc.estimators.size(); ++f)
+        if (sc.estimators[f].is_null())
+          std::cout << "  not run: " << sc.label << " x " << study->filters[f] << ": " << sc.not_applicable[f] << "\n";
     return 0;
   }
   const auto problems = find_problems(experiment_file(vm), overrides_of(vm), plugins);

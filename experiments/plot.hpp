@@ -9,7 +9,8 @@
 // semi-axes sqrt(q l1), sqrt(q l2), the major axis at angle
 // 0.5 atan2(2 c_xy, c_xx - c_yy) from the x axis.
 // A Canvas draws in pixels (y down); SvgCanvas writes SVG text, the Cairo
-// canvas of experiments/render.cpp paints PNG.
+// canvases of experiments/report/figure.cpp paint PDF and PNG; the charts
+// are in experiments/report/charts.hpp.
 #pragma once
 
 #include <string>
@@ -107,21 +108,5 @@ struct Series {
   std::string label;
   std::vector<double> y, lo, hi;
 };
-
-/// Grouped bars (one group per category, one bar per series) with interval whiskers.
-std::string bar_chart(const std::string& title, const std::string& ylabel,
-                      const std::vector<std::string>& categories, const std::vector<Series>& series);
-
-/// Options of a line chart.
-struct LineOptions {
-  std::pair<double, double> band{0, 0};  // a shaded horizontal reference band when first < second
-  bool log_y = false;                     // a decade axis (values <= 0 are left out)
-  std::vector<std::string> xlabels;       // categorical x: label of x[i], points not joined
-};
-
-/// Lines against x (one per series) with interval whiskers.
-std::string line_chart(const std::string& title, const std::string& xlabel, const std::string& ylabel,
-                       const std::vector<double>& x, const std::vector<Series>& series,
-                       const LineOptions& options = {});
 
 }  // namespace foresight::experiments

@@ -17,7 +17,7 @@
 #include "experiments/episode.hpp"
 #include "experiments/spec.hpp"
 #include "experiments/report/figures.hpp"
-#include "experiments/report/format.hpp"
+#include "experiments/analysis/format.hpp"
 
 namespace fs = std::filesystem;
 

@@ -415,6 +415,17 @@ std::vector<std::string> export_ompl(const std::string& path, const std::string&
         for (const auto& v : values) log += v + "; ";
         log += "\n";
       }
+      // Progress: one sample per planning call, the planning time so far and the call's own (seconds).
+      log += "2 progress properties for each run\ntime REAL\ncall time REAL\n";
+      log += std::to_string(per[m].size()) + " runs\n";
+      for (const TrialResult* r : per[m]) {
+        double so_far = 0;
+        for (float t : r->plan_times_ms) {
+          so_far += static_cast<double>(t) / 1000.0;
+          log += real_text(so_far) + "," + real_text(static_cast<double>(t) / 1000.0) + ",;";
+        }
+        log += "\n";
+      }
       log += ".\n";
     }
     char name[32];

@@ -20,6 +20,9 @@
 // ompl.kavrakilab.org/benchmark.html, read by ompl_benchmark_statistics.py):
 // one file per configuration, config-<index>.log, with one planner block per
 // method and one run per trial; see docs/distributed.md for the properties.
+// Each run's progress (the script's <planner>_planner_progress table) has one
+// sample per planning call: `time`, the run's planning time up to the end of
+// the call, and `call_time`, the call's own, both in seconds.
 #pragma once
 
 #include <string>

@@ -3,6 +3,8 @@
 // (experiments/pedestrians.hpp).
 #pragma once
 
+#include <vector>
+
 namespace foresight::experiments {
 
 struct TrackingRun {
@@ -14,6 +16,9 @@ struct TrackingRun {
   double step_us = 0;                     // time per predict + update, microseconds
   bool diverged = false;
   long long faults = 0;
+  // Per step k = 1..steps (index k - 1): squared position error and NEES of
+  // the current estimate; NaN from a divergence on. Summaries only, not stored.
+  std::vector<float> err2_by_step, nees_by_step;
 };
 
 struct PedestrianScore {

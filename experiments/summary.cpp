@@ -8,6 +8,7 @@
 
 #include "core/random.hpp"
 #include "experiments/recorder.hpp"
+#include "experiments/analysis/format.hpp"
 
 namespace foresight::experiments {
 
@@ -234,6 +235,18 @@ std::string with_ci(const json& g, const std::string& metric, int digits) {
   return cell;
 }
 
+// A time in ms with its bootstrap interval, all in the mean's unit: "12.3 [11.0, 13.9] µs".
+std::string time_ci(const json& g, const std::string& metric) {
+  const double v = num(g, metric.c_str());
+  if (!std::isfinite(v)) return "–";
+  const TimeUnit u = time_unit(v);
+  std::string cell = sig(v / u.ms, 3);
+  const auto it = g.find(metric + "_ci95");
+  if (it != g.end() && it->is_array() && it->size() == 2 && (*it)[0].is_number() && (*it)[1].is_number())
+    cell += " [" + sig((*it)[0].get<double>() / u.ms, 3) + ", " + sig((*it)[1].get<double>() / u.ms, 3) + "]";
+  return cell + " " + u.name;
+}
+
 bool significant(const json& test) {
   return test["p_holm"].is_number() && test["p_holm"].get<double>() < 0.05;
 }
@@ -241,11 +254,7 @@ bool significant(const json& test) {
 std::string pvalue(const json& p) {
   if (!p.is_number()) return "–";
   const double v = p.get<double>();
-  if (v < 0.001) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1e", v);
-    return b;
-  }
+  if (v < 0.001) return "< 0.001";
   return fixed(v, 3);
 }
 
@@ -288,14 +297,15 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
   md += "Failure rate with its Wilson 95 % interval; path length over successful trials, planning "
         "time per call (ms), plans per trial, expansions per call and tracking RMSE of the current "
         "estimates (cells), each mean with its bootstrap 95 % interval; median planning time per "
-        "call. † marks the better method of a pair whose paired test is significant after Holm's "
-        "adjustment (p_holm < 0.05; McNemar for failures, Wilcoxon signed-rank for time and "
-        "length); the pairs are listed under each table.\n\n";
+        "call. The last column names, per method, the methods it beat in a paired test over the same "
+        "trials (McNemar on the per-trial failures, Wilcoxon signed-rank on the per-trial "
+        "differences of planning time per call and of path length) that is significant after "
+        "Holm's adjustment (p_holm < 0.05); the tests are listed under each table (†).\n\n";
   const json none = json::array();
   const json& comps = s.contains("comparisons") ? s["comparisons"] : none;
   for (const auto& cfg : spec.configs) {
     // Significant pairs of this configuration: (column, better method) marks and footnotes.
-    std::set<std::pair<std::string, std::string>> marks;
+    std::map<std::string, std::vector<std::string>> wins;  // method -> "fewer failures than B", ...
     std::string notes;
     for (const auto& c : comps) {
       if (c["config"].get<int>() != cfg.index) continue;
@@ -303,7 +313,7 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       const json& f = c["failure"];
       if (significant(f)) {
         const bool a_better = f["a_only"].get<long long>() < f["b_only"].get<long long>();
-        marks.insert({"failure", a_better ? a : b});
+        wins[a_better ? a : b].push_back("fewer failures than " + (a_better ? b : a));
         notes += "- failure rate: " + (a_better ? a : b) + " < " + (a_better ? b : a) +
                  " (McNemar: " + std::to_string(f["a_only"].get<long long>()) + " trials only " + a +
                  " failed, " + std::to_string(f["b_only"].get<long long>()) + " only " + b +
@@ -316,7 +326,9 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
         if (!significant(w)) continue;
         const double r = w["rank_biserial"].get<double>();
         const bool a_better = r < 0;
-        marks.insert({key, a_better ? a : b});
+        wins[a_better ? a : b].push_back(std::string(key == std::string("path_length") ? "shorter paths than "
+                                                                                        : "faster calls than ") +
+                                         (a_better ? b : a));
         notes += std::string("- ") + (key == std::string("path_length") ? "path length" : "planning time") +
                  ": " + (a_better ? a : b) + " < " + (a_better ? b : a) + " (Wilcoxon, " +
                  std::to_string(w["n"].get<long long>()) + " pairs, median difference " + a + " − " + b +
@@ -324,12 +336,14 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
                  pvalue(w["p_holm"]) + ", rank-biserial r = " + fixed(r, 2) + ")\n";
       }
     }
-    auto mark = [&](const char* column, const std::string& m) {
-      return marks.count({column, m}) ? std::string(" †") : std::string();
+    auto won = [&](const std::string& m) {
+      std::string w;
+      for (const auto& x : wins[m]) w += (w.empty() ? "" : "; ") + x;
+      return w.empty() ? std::string("–") : w + " †";
     };
     md += "### " + cfg.label + "\n\n";
-    md += "| method | trials | failure rate | failures | path length | plan ms (mean) | plan ms (median) | plans/trial | expansions/call | tracking RMSE |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| method | trials | failure rate | failures | path length | planning time/call (mean) | planning time/call (median) | plans/trial | expansions/call | tracking RMSE | better in paired tests |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : spec.methods) {
       const json* g = find_group(s, cfg.index, m);
       if (!g) continue;
@@ -337,14 +351,14 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       for (auto it = (*g)["failures"].begin(); it != (*g)["failures"].end(); ++it)
         fails += (fails.empty() ? "" : ", ") + it.key() + " " + std::to_string(it.value().get<long long>());
       md += "| " + m + " | " + std::to_string((*g)["trials"].get<long long>()) + " | " +
-            metric_cell(*g, "failure_rate") + mark("failure", m) + " | " + (fails.empty() ? "–" : fails) +
-            " | " + with_ci(*g, "path_length_mean", 1) + mark("path_length", m) + " | " +
-            with_ci(*g, "planning_time_ms_mean", 3) + mark("planning_time_ms", m) + " | " +
-            fixed(num(*g, "planning_time_ms_median"), 3) + " | " + with_ci(*g, "plans_mean", 1) + " | " +
-            with_ci(*g, "expansions_mean", 1) + " | " + with_ci(*g, "tracking_rmse_mean", 3) + " |\n";
+            metric_cell(*g, "failure_rate") + " | " + (fails.empty() ? "–" : fails) +
+            " | " + with_ci(*g, "path_length_mean", 1) + " | " +
+            time_ci(*g, "planning_time_ms_mean") + " | " +
+            duration_ms(num(*g, "planning_time_ms_median")) + " | " + with_ci(*g, "plans_mean", 1) + " | " +
+            with_ci(*g, "expansions_mean", 1) + " | " + with_ci(*g, "tracking_rmse_mean", 3) + " | " + won(m) + " |\n";
     }
     md += "\n";
-    if (!notes.empty()) md += "† Significant pairs (Holm-adjusted over the experiment):\n\n" + notes + "\n";
+    if (!notes.empty()) md += "† The paired tests (per-trial values of the same trials; Holm-adjusted over the experiment):\n\n" + notes + "\n";
   }
   return md;
 }

@@ -304,6 +304,8 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
   const int ks[3] = {1, 5, 10};
   Vec2 means[10];
   Mat2 covs[10];
+  out.err2_by_step.assign(size_t(T), std::nanf(""));
+  out.nees_by_step.assign(size_t(T), std::nanf(""));
   for (int k = 1; k <= T; ++k) {
     auto o1 = f->predict(dt);
     auto o2 = f->update(truth.z[size_t(k)]);
@@ -318,11 +320,13 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
       tail += d.head<2>().norm();
       ++tail_n;
     }
-    if (k <= spec.burn_in) continue;
-    se += d.head<2>().squaredNorm();
     const estimators::Mat4 P = est.P.topLeftCorner<4, 4>();
     Eigen::LLT<estimators::Mat4> llt(P);
     const double e2 = llt.info() == Eigen::Success ? d.dot(llt.solve(d)) : std::nan("");
+    out.err2_by_step[size_t(k - 1)] = float(d.head<2>().squaredNorm());
+    out.nees_by_step[size_t(k - 1)] = float(e2);
+    if (k <= spec.burn_in) continue;
+    se += d.head<2>().squaredNorm();
     nees += e2;
     in_band += e2 >= lo && e2 <= hi;
     ++n;
@@ -432,6 +436,20 @@ json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>
       g["diverged"] = diverged;
       g["diverged_rate_ci95"] = {wilson95(diverged, n).first, wilson95(diverged, n).second};
       g["faults_mean"] = number_or_null(faults.mean());
+      // Against time: the RMS position error and the mean NEES over the runs that did not diverge, per step.
+      json err = json::array(), nees_t = json::array();
+      for (int k = 0; k < spec.steps; ++k) {
+        Moments e2, ne;
+        for (const TrackingRun* r : rs) {
+          if (r->diverged || size_t(k) >= r->err2_by_step.size()) continue;
+          e2.add(r->err2_by_step[size_t(k)]);
+          ne.add(r->nees_by_step[size_t(k)]);
+        }
+        err.push_back(e2.n ? json(float(std::sqrt(e2.mean()))) : json(nullptr));
+        nees_t.push_back(ne.n ? json(float(ne.mean())) : json(nullptr));
+      }
+      g["error_by_step"] = err;
+      g["nees_by_step"] = nees_t;
       groups.push_back(g);
     }
   return {{"experiment", spec.name}, {"kind", "tracking"}, {"seed", spec.seed},

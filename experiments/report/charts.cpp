@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "experiments/report/format.hpp"
+#include "experiments/analysis/format.hpp"
 
 namespace foresight::experiments {
 

@@ -10,7 +10,7 @@
 #include "core/error.hpp"
 #include "experiments/recorder.hpp"
 #include "experiments/report/charts.hpp"
-#include "experiments/report/format.hpp"
+#include "experiments/analysis/format.hpp"
 #include "experiments/spec.hpp"
 
 namespace fs = std::filesystem;

@@ -56,6 +56,15 @@ TEST(Browser, ReportLoadsWithoutErrorsStepsAndPaints) {
   EXPECT_THAT(html, Not(HasSubstr("data-state=\"js-error\"")));
   EXPECT_THAT(html, HasSubstr("selftest tick=5 of"));
   EXPECT_THAT(html, HasSubstr("<ellipse"));  // the viewer drew the estimates
+  // The report's pages: every figure of the plot layer inline with its caption, the summary's Markdown as
+  // real HTML (cmark-gfm tables), the p-values bounded, the navigation's targets present.
+  for (const char* fig : {"fig-failure-rate", "fig-planning-time-box", "fig-planning-time-ecdf", "fig-failure-reasons",
+                          "fig-success-budget", "fig-clearance-box"})
+    EXPECT_THAT(html, HasSubstr(std::string("<figure id=\"") + fig + "\"><svg")) << fig;
+  EXPECT_THAT(html, HasSubstr("<figcaption>"));
+  EXPECT_THAT(html, HasSubstr("<table>"));
+  EXPECT_THAT(html, Not(HasSubstr("|---|")));
+  for (const char* id : {"id=\"tables\"", "id=\"charts\"", "id=\"viewer\""}) EXPECT_THAT(html, HasSubstr(id));
 
   // A screenshot is not blank.
   const auto shot = dir / "shot.png";

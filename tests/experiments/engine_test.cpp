@@ -497,37 +497,74 @@ std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
   return rows;
 }
 
-TEST(Export, CsvHasOneRowPerTrialAndMethodWithEveryColumn) {
+TEST(Export, CsvIsTidyWithTypedAxesAndPlanCallsInALongTable) {
   const auto dir = fresh_dir("csv");
   std::ofstream(dir / "e.json") << R"({"name": "csv", "trials": 2, "world": {"width": 12, "height": 10,
     "dynamic_obstacles": {"count": 3}}, "methods": [{"label": "A*, \"plain\""}, {"label": "oracle", "estimator": "oracle"}],
-    "variants": [{"label": "one", "set": {}}, {"label": "two\nlines", "set": {"/sensor/noise_std": 0.1}}]})";
+    "variants": [{"label": "one", "set": {}}, {"label": "two\nlines", "set": {"/sensor/noise_std": 0.1}}],
+    "sweep": {"/world/dynamic_obstacles/count": [3, 4]}})";
   ASSERT_EQ(run_cli("run " + q(dir / "e.json") + " --out " + q(dir / "out") + " -q", dir).status, 0);
-  const auto r = run_cli("export " + q(dir / "out") + " --csv " + q(dir / "t.csv"), dir);
+  const auto r = run_cli("export " + q(dir / "out") + " --csv " + q(dir / "t.csv") + " --csv-calls " + q(dir / "c.csv"), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto rows = parse_csv(slurp(dir / "t.csv"));
-  ASSERT_EQ(rows.size(), 1u + 2 * 2 * 2);
+  ASSERT_EQ(rows.size(), 1u + 2 * 2 * 2 * 2);
   const std::vector<std::string> header = rows[0];
-  for (const char* col : {"config", "trial", "method", "seed", "success", "failure", "ticks", "path_length", "plans",
-                          "planning_time_ms_total", "expansions_total", "tracking_rmse", "min_clearance",
-                          "plan_times_ms", "config_label", "method_label"})
-    EXPECT_NE(std::find(header.begin(), header.end(), col), header.end()) << col;
+  const std::vector<std::string> expected = {
+      "config", "config_label", "variant", "count", "trial", "method", "estimator", "risk", "planner", "seed",
+      "success", "failure", "ticks", "path_length", "plans", "planning_time_ms_total", "planning_time_ms_median",
+      "expansions_total", "estimation_time_ms", "risk_time_ms", "tracking_rmse", "min_clearance", "filter_faults",
+      "measurements_rejected", "plan_calls"};
+  EXPECT_EQ(header, expected);
   const auto col = [&](const char* name) {
     return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
   const auto db_rows = read_trials((dir / "out" / "results.db").string());
+  long long calls = 0;
   for (size_t i = 1; i < rows.size(); ++i) {
     ASSERT_EQ(rows[i].size(), header.size());
     const TrialResult& t = db_rows[i - 1];
+    calls += static_cast<long long>(t.plan_times_ms.size());
     EXPECT_EQ(rows[i][col("config")], std::to_string(t.config));
-    EXPECT_EQ(rows[i][col("method_label")], t.method == 0 ? "A*, \"plain\"" : "oracle");
-    EXPECT_EQ(rows[i][col("config_label")], t.config == 0 ? "one" : "two\nlines");
+    EXPECT_EQ(rows[i][col("method")], t.method == 0 ? "A*, \"plain\"" : "oracle");
+    EXPECT_EQ(rows[i][col("estimator")], t.method == 0 ? "last_observation" : "oracle");
+    EXPECT_EQ(rows[i][col("planner")], "astar");
+    EXPECT_EQ(rows[i][col("variant")], t.config < 2 ? "one" : "two\nlines");
+    EXPECT_EQ(rows[i][col("count")], t.config % 2 == 0 ? "3" : "4");  // a number, not "count=3"
+    EXPECT_EQ(rows[i][col("seed")], std::to_string(t.seed));          // unsigned decimal
+    EXPECT_EQ(rows[i][col("seed")].find('-'), std::string::npos);
     EXPECT_EQ(rows[i][col("ticks")], std::to_string(t.ticks));
     EXPECT_EQ(rows[i][col("failure")], t.failure);
-    std::istringstream times(rows[i][col("plan_times_ms")]);
-    int n = 0;
-    for (double v; times >> v;) ++n;
-    EXPECT_EQ(n, static_cast<int>(t.plans));
+    EXPECT_EQ(rows[i][col("path_length")].empty(), !t.success);       // empty for failures
+    EXPECT_EQ(rows[i][col("plan_calls")], std::to_string(t.plan_times_ms.size()));
+  }
+  const auto call_rows = parse_csv(slurp(dir / "c.csv"));
+  ASSERT_EQ(call_rows.size(), 1u + static_cast<size_t>(calls));
+  EXPECT_EQ(call_rows[0], (std::vector<std::string>{"config", "config_label", "trial", "method", "call", "time_ms"}));
+  EXPECT_EQ(call_rows[1][4], "0");
+  EXPECT_NEAR(std::stod(call_rows[1][5]), db_rows[0].plan_times_ms.at(0), 1e-6);
+}
+
+TEST(Export, StudiesExportTheirRowsAndRefuseCallsAndOmpl) {
+  const auto dir = fresh_dir("csv-study");
+  std::ofstream(dir / "t.json") << R"({"kind": "tracking", "name": "t", "trials": 2, "steps": 30,
+    "scenarios": [{"label": "cv", "truth": "cv"}], "filters": [{"label": "KF", "estimator": "kf"}]})";
+  auto r = run_cli("run " + q(dir / "t.json") + " --out " + q(dir / "out") + " -q", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, "");  // -q: no tables either
+  r = run_cli("export " + q(dir / "out") + " --csv " + q(dir / "t.csv"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = parse_csv(slurp(dir / "t.csv"));
+  ASSERT_EQ(rows.size(), 3u);  // header and two runs
+  EXPECT_EQ(rows[0][0], "scenario");
+  EXPECT_EQ(rows[0][1], "scenario_label");
+  EXPECT_EQ(rows[1][1], "cv");
+  EXPECT_NE(std::find(rows[0].begin(), rows[0].end(), "filter_label"), rows[0].end());
+  for (const char* what : {"--csv-calls", "--ompl"}) {
+    r = run_cli("export " + q(dir / "out") + " --csv " + q(dir / "again.csv") + " " + what + " " + q(dir / "x"), dir);
+    EXPECT_EQ(r.status, 2) << what;
+    EXPECT_THAT(r.err, HasSubstr("tracking study")) << what;
+    EXPECT_FALSE(fs::exists(dir / "x")) << what;
+    EXPECT_FALSE(fs::exists(dir / "again.csv")) << what;  // nothing written
   }
 }
 
@@ -535,6 +572,7 @@ TEST(Export, CsvHasOneRowPerTrialAndMethodWithEveryColumn) {
 // ompl.kavrakilab.org/benchmark.html ("The benchmark logfile format"), with
 // ENUM run properties as OMPL's own Benchmark writes them. Returns the
 // number of runs per planner.
+int progress_samples = 0;  // progress samples seen by check_ompl_log, all logs
 std::map<std::string, int> check_ompl_log(const std::string& log) {
   std::istringstream in(log);
   std::string line;
@@ -672,6 +710,27 @@ std::map<std::string, int> check_ompl_log(const std::string& log) {
         }
       }
     }
+    // The progress block: properties (the first is "time REAL"), then per run its samples "v,v,;".
+    next();
+    EXPECT_TRUE(ends(line, " progress properties for each run")) << line;
+    const int np = leading_int(line);
+    EXPECT_EQ(next(), "time REAL");
+    for (int i = 1; i < np; ++i) EXPECT_TRUE(ends(next(), " REAL")) << line;
+    next();
+    EXPECT_EQ(leading_int(line), n) << line;
+    for (int r = 0; r < n; ++r) {
+      next();
+      for (size_t at = 0; at < line.size();) {
+        const auto semi = line.find(';', at);
+        ASSERT_NE(semi, std::string::npos) << line;
+        const std::string sample = line.substr(at, semi - at);
+        int commas = 0;
+        for (char ch : sample) commas += ch == ',';
+        EXPECT_EQ(commas, np) << sample;
+        at = semi + 1;
+      }
+      progress_samples += static_cast<int>(std::count(line.begin(), line.end(), ';'));
+    }
     EXPECT_EQ(next(), ".");
   }
   EXPECT_FALSE(static_cast<bool>(std::getline(in, line))) << "more after the last planner: " << line;
@@ -692,6 +751,10 @@ TEST(Export, OmplLogsFollowTheBenchmarkLogGrammar) {
     EXPECT_THAT(log, HasSubstr("\nExperiment tiny-test/count="));
     EXPECT_THAT(log, HasSubstr("\noutcome|success|collision|no_path|timeout|invalid_world\n"));
   }
+  // One progress sample per planning call.
+  long long calls = 0;
+  for (const auto& row : read_trials((s.whole / "results.db").string())) calls += static_cast<long long>(row.plan_times_ms.size());
+  EXPECT_EQ(progress_samples, calls);
 }
 
 TEST(Export, OmplBenchmarkStatisticsReadsOurLogs) {

@@ -15,7 +15,7 @@
 #include "experiments/report/charts.hpp"
 #include "experiments/report/figure.hpp"
 #include "experiments/report/figures.hpp"
-#include "experiments/report/format.hpp"
+#include "experiments/analysis/format.hpp"
 #include "experiments/results/tidy.hpp"
 
 using namespace foresight;

@@ -14,6 +14,7 @@
 #include "experiments/plugins.hpp"
 #include "experiments/recorder.hpp"
 #include "experiments/report.hpp"
+#include "experiments/report/charts.hpp"
 #include "experiments/trial.hpp"
 #include "png_colours.hpp"
 
@@ -107,15 +108,16 @@ TEST(PlotGeometry, ChiSquareQuantiles) {
   EXPECT_NEAR(chi2_quantile(0.025, 4), 0.4844185570879305, 1e-9);
 }
 
-TEST(PlotGeometry, BarChartDrawsOneBarAndOneWhiskerPerValue) {
+TEST(PlotGeometry, DotChartDrawsOnePointPerFiniteValue) {
   const std::vector<Series> s = {{"A", {1, 2}, {0.5, 1.5}, {1.5, 2.5}}, {"B", {3, std::nan("")}, {2, 0}, {4, 0}}};
-  const std::string svg = bar_chart("t", "y", {"c0", "c1"}, s);
-  size_t bars = 0, at = 0;
-  while ((at = svg.find("<g><title>", at)) != std::string::npos) ++bars, ++at;
-  EXPECT_EQ(bars, 3u + 2u);  // three finite bars, two category labels
-  EXPECT_THAT(svg, HasSubstr("A · c0: 1"));
-  EXPECT_THAT(svg, HasSubstr("B · c0: 3"));
-  EXPECT_THAT(svg, Not(HasSubstr("B · c1")));
+  const std::string svg = svg_drawing({520, 300}, [&](Canvas& c, FigureSize size) {
+    dot_chart(c, size, {"t", "configuration", "y"}, {"c0", "c1"}, s);
+  });
+  size_t circles = 0, at = 0;
+  while ((at = svg.find("<circle", at)) != std::string::npos) ++circles, ++at;
+  EXPECT_EQ(circles, 3u + 2u);  // three finite values, two legend marks
+  EXPECT_THAT(svg, HasSubstr(">c0<"));
+  EXPECT_THAT(svg, HasSubstr(">B<"));
 }
 
 TEST(Episodes, CompressionRoundTrips) {

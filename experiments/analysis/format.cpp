@@ -1,4 +1,4 @@
-#include "experiments/report/format.hpp"
+#include "experiments/analysis/format.hpp"
 
 #include <cmath>
 #include <cstdio>
