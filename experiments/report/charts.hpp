@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "experiments/plot.hpp"
+#include "experiments/report/plot.hpp"
 #include "experiments/report/figure.hpp"
 
 namespace foresight::experiments {

@@ -13,7 +13,7 @@
 #include <functional>
 #include <string>
 
-#include "experiments/plot.hpp"
+#include "experiments/report/plot.hpp"
 
 namespace foresight::experiments {
 

@@ -8,10 +8,10 @@
 #include <set>
 
 #include "core/error.hpp"
-#include "experiments/recorder.hpp"
+#include "experiments/results/recorder.hpp"
 #include "experiments/report/charts.hpp"
 #include "experiments/analysis/format.hpp"
-#include "experiments/spec.hpp"
+#include "experiments/spec/spec.hpp"
 
 namespace fs = std::filesystem;
 

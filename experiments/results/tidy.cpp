@@ -9,8 +9,8 @@
 #include <set>
 
 #include "core/error.hpp"
-#include "experiments/recorder.hpp"
-#include "experiments/results_io.hpp"
+#include "experiments/results/recorder.hpp"
+#include "experiments/results/results_io.hpp"
 
 namespace foresight::experiments {
 
