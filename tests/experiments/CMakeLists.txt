@@ -10,10 +10,11 @@ add_dependencies(test_experiments foresight)
 # docs/analysis.md's code, run: python3 with pandas and matplotlib (Debian's
 # python3-pandas, python3-matplotlib; tests/packages.txt). Skipped (77) with a
 # message when pandas is missing.
-find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND)
+# Debian's interpreter first (its python3-pandas), before any other python3 on PATH.
+find_program(FORESIGHT_PYTHON3 NAMES python3 HINTS /usr/bin)
+if(FORESIGHT_PYTHON3)
   add_test(NAME docs_analysis
-           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/analysis_doc.py ${PROJECT_SOURCE_DIR}
+           COMMAND ${FORESIGHT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/analysis_doc.py ${PROJECT_SOURCE_DIR}
                    $<TARGET_FILE:foresight> ${CMAKE_CURRENT_BINARY_DIR}/analysis_doc)
   set_tests_properties(docs_analysis PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 else()

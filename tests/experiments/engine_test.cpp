@@ -547,7 +547,7 @@ TEST(Export, CsvIsTidyWithTypedAxesAndPlanCallsInALongTable) {
 TEST(Export, StudiesExportTheirRowsAndRefuseCallsAndOmpl) {
   const auto dir = fresh_dir("csv-study");
   std::ofstream(dir / "t.json") << R"({"kind": "tracking", "name": "t", "trials": 2, "steps": 30,
-    "scenarios": [{"label": "cv", "truth": "cv"}], "filters": [{"label": "KF", "estimator": "kf"}]})";
+    "scenarios": [{"label": "cv", "motion": "cv", "filter": {"motion": "cv"}}], "filters": [{"label": "KF", "estimator": "kf"}]})";
   auto r = run_cli("run " + q(dir / "t.json") + " --out " + q(dir / "out") + " -q", dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, "");  // -q: no tables either
@@ -722,7 +722,8 @@ std::map<std::string, int> check_ompl_log(const std::string& log) {
       next();
       for (size_t at = 0; at < line.size();) {
         const auto semi = line.find(';', at);
-        ASSERT_NE(semi, std::string::npos) << line;
+        EXPECT_NE(semi, std::string::npos) << line;
+        if (semi == std::string::npos) break;
         const std::string sample = line.substr(at, semi - at);
         int commas = 0;
         for (char ch : sample) commas += ch == ',';
