@@ -227,9 +227,9 @@ TEST(Report, IsOneSelfContainedPageWithChartsAndEpisodes) {
   const std::string html = slurp(out / "report.html");
   EXPECT_THAT(html, HasSubstr("<svg"));
   EXPECT_THAT(html, HasSubstr("Failure rate, %"));
-  EXPECT_THAT(html, HasSubstr("Against /world/dynamic_obstacles/count"));
+  EXPECT_THAT(html, HasSubstr("Against dynamic obstacles count"));  // the pointer made readable
   EXPECT_THAT(html, HasSubstr("id=\"episodes\""));
-  EXPECT_THAT(html, HasSubstr("<h4>count=2</h4>"));  // summary.md's tables
+  EXPECT_THAT(html, HasSubstr("<h3>count=2</h3>"));  // summary.md through cmark-gfm
   // Nothing fetched: no external script, style, image or link.
   EXPECT_THAT(html, Not(HasSubstr("<script src")));
   EXPECT_THAT(html, Not(HasSubstr("<link")));
@@ -267,7 +267,9 @@ TEST(Report, TrackingStudyShowsRmseNeesAndTime) {
   const std::string html = slurp(dir / "out" / "report.html");
   EXPECT_THAT(html, HasSubstr("linear: RMSE against horizon"));
   EXPECT_THAT(html, HasSubstr("NEES by scenario"));
-  EXPECT_THAT(html, HasSubstr("[0.484, 11.14]"));
+  EXPECT_THAT(html, HasSubstr("95 % chi-square band"));
+  EXPECT_THAT(html, HasSubstr("fig-tracking-error-linear"));  // error and NEES against time
+  EXPECT_THAT(html, HasSubstr("fig-tracking-nees-linear"));
   EXPECT_THAT(html, HasSubstr("Time per update"));
 }
 
