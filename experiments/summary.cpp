@@ -20,15 +20,6 @@ std::string fixed(double v, int digits) {
   return b;
 }
 
-double median(std::vector<float>& v) {
-  if (v.empty()) return std::nan("");
-  const size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(h), v.end());
-  double m = v[h];
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<long>(h)));
-  return m;
-}
-
 const std::vector<std::string>& bootstrap_metrics() {
   static const std::vector<std::string> m = {"path_length_mean", "planning_time_ms_mean",
                                              "planning_time_ms_total_mean", "plans_mean",

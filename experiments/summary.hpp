@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "experiments/episode/metrics.hpp"
 #include "experiments/spec.hpp"
 #include "experiments/statistics.hpp"
 #include "experiments/trial.hpp"
@@ -55,9 +56,6 @@ std::string fixed(double v, int digits);
 
 /// A finite number, or JSON null.
 json number_or_null(double v);
-
-/// Median of `v` (reorders it); NaN when empty.
-double median(std::vector<float>& v);
 
 /// Bootstrap replicates per interval.
 constexpr int kBootstrapReplicates = 2000;

@@ -1,8 +1,5 @@
 #include "experiments/trial.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <limits>
 #include <optional>
 
 #include "core/error.hpp"
@@ -10,54 +7,11 @@
 #include "core/random.hpp"
 #include "core/timer.hpp"
 #include "experiments/episode.hpp"
-#include "experiments/summary.hpp"
+#include "experiments/episode/executor.hpp"
+#include "experiments/episode/metrics.hpp"
+#include "experiments/episode/trace.hpp"
 
 namespace foresight::experiments {
-
-namespace {
-// One tick of a recorded episode: what the robot saw and did before moving.
-void record_tick(EpisodeTrace& trace, int tick, Cell robot, const worlds::World& world,
-                 const std::vector<Measurement>& z, const Forecast& forecast,
-                 const planners::RiskMap& risk_map, bool replanned, const planners::PlanResult& plan,
-                 const std::vector<planners::PathStep>& current, size_t at) {
-  TraceTick& t = trace.ticks.emplace_back();
-  t.tick = tick;
-  t.robot = robot;
-  for (const auto& o : world.obstacles()) {
-    t.truth.push_back(static_cast<float>(o.p.x()));
-    t.truth.push_back(static_cast<float>(o.p.y()));
-  }
-  for (const auto& m : z) {
-    t.measured.push_back(static_cast<float>(m.id));
-    t.measured.push_back(static_cast<float>(m.z.x()));
-    t.measured.push_back(static_cast<float>(m.z.y()));
-  }
-  for (int i = 0; i < forecast.count(); ++i) {
-    if (!forecast.valid(i)) {
-      t.estimate.insert(t.estimate.end(), 5, std::nanf(""));
-      continue;
-    }
-    const Vec2& m = forecast.mean(0, i);
-    const Mat2& c = forecast.cov(0, i);
-    for (double v : {m.x(), m.y(), c(0, 0), c(0, 1), c(1, 1)}) t.estimate.push_back(static_cast<float>(v));
-  }
-  const Grid& grid = world.grid();
-  for (int cell = 0; cell < grid.size(); ++cell) {
-    if (grid.blocked(cell)) continue;
-    for (int k = 0; k < risk_map.layers(); ++k)
-      if (risk_map.blocked(cell, k)) {
-        t.blocked.push_back(cell);
-        t.blocked.push_back(k);
-        break;
-      }
-  }
-  t.replanned = replanned;
-  if (replanned) {
-    t.status = planners::status_name(plan.status);
-    for (size_t i = at; i < current.size(); ++i) t.plan.push_back(current[i].cell);
-  }
-}
-}  // namespace
 
 TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int config, int trial,
                       int method, EpisodeTrace* trace) {
@@ -95,16 +49,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
                     derive_seed(spec.seed, ucfg, utrial, "estimator")});
   const bool needs_truth = estimator->capabilities().needs_truth;
   const int horizon = risk->horizon();
-  if (trace) {
-    *trace = EpisodeTrace{};
-    trace->width = grid.width();
-    trace->height = grid.height();
-    trace->start = world.start();
-    trace->goal = world.goal();
-    trace->horizon = horizon;
-    for (int c = 0; c < grid.size(); ++c)
-      if (grid.blocked(c)) trace->statics.push_back(c);
-  }
+  if (trace) trace_begin(*trace, world, horizon);
 
   std::vector<Measurement> z;
   TruthWindow truth;
@@ -113,15 +58,13 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   planners::PlanResult plan;
   std::vector<planners::PathStep> current;  // the plan being followed
   size_t at = 0;                            // index of the robot's cell in `current`
-  std::vector<Cell> before(static_cast<size_t>(n));
   const planners::Termination limit{cfg.episode.expansion_limit, cfg.episode.time_limit_ms};
+  Executor executor(world);
+  TrialMetrics metrics(res);
 
   Cell robot = world.start();
   const Cell goal = world.goal();
   int no_path_run = 0;
-  double sq_err = 0.0;
-  long long err_count = 0;
-  double clearance = std::numeric_limits<double>::infinity();
 
   for (int tick = 0;; ++tick) {
     if (robot == goal) {
@@ -141,11 +84,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
     estimator->step(tick, z, needs_truth ? &truth : nullptr);
     estimator->forecast(horizon, forecast);
     res.estimation_time_ms += est_clock.elapsed_ms();
-    for (int i = 0; i < n; ++i) {
-      if (!forecast.valid(i)) continue;
-      sq_err += (forecast.mean(0, i) - world.obstacles()[static_cast<size_t>(i)].p).squaredNorm();
-      ++err_count;
-    }
+    metrics.tracking(forecast, world);
     // 3. Risk.
     Stopwatch risk_clock;
     risk->build(grid, forecast, risk_map);
@@ -154,20 +93,13 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
     const bool replanned = policy->should_replan(current, at, risk_map);
     if (replanned) {
       planner->solve({robot, goal, tick}, risk_map, limit, plan);
-      ++res.plans;
-      res.planning_time_ms_total += plan.stats.time_ms;
-      res.plan_times_ms.push_back(static_cast<float>(plan.stats.time_ms));
-      res.expansions_total += plan.stats.expansions;
-      if (plan.status == planners::PlanStatus::found) {
-        current.assign(plan.path.begin(), plan.path.end());
-        at = 0;
-      } else {
-        current.clear();
-        at = 0;
-      }
+      metrics.planned(plan);
+      if (plan.status == planners::PlanStatus::found) current.assign(plan.path.begin(), plan.path.end());
+      else current.clear();
+      at = 0;
     }
-    if (trace) record_tick(*trace, tick, robot, world, z, forecast, risk_map, replanned, plan, current, at);
-    // 5. Move.
+    if (trace) trace_tick(*trace, tick, robot, world, z, forecast, risk_map, replanned, plan, current, at);
+    // 5. Choose the next cell.
     Cell next = robot;
     if (at + 1 < current.size()) {
       next = current[at + 1].cell;
@@ -182,40 +114,18 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
         break;
       }
     }
-    for (int i = 0; i < n; ++i) before[static_cast<size_t>(i)] = cell_of(world.obstacles()[static_cast<size_t>(i)].p);
-    world.step();
-    // 6. Collisions against the truth.
-    bool hit = false;
-    const Vec2 rp(next.x, next.y);
-    for (int i = 0; i < n; ++i) {
-      const Vec2& p = world.obstacles()[static_cast<size_t>(i)].p;
-      const Cell d = cell_of(p);
-      if (d == next || (d == robot && before[static_cast<size_t>(i)] == next)) hit = true;
-      clearance = std::min(clearance, (p - rp).norm());
-    }
-    if (!(next == robot)) res.path_length += move_cost(robot, next);
+    // 6. Move, against the truth.
+    const int hits = executor.step(robot, next);
+    metrics.moved(robot, next);
     robot = next;
-    if (hit) {
+    if (hits > 0) {
       res.failure = "collision";
       res.ticks = tick + 1;
       break;
     }
   }
-  if (trace) {
-    trace->last.tick = res.ticks;
-    trace->last.robot = robot;
-    for (const auto& o : world.obstacles()) {
-      trace->last.truth.push_back(static_cast<float>(o.p.x()));
-      trace->last.truth.push_back(static_cast<float>(o.p.y()));
-    }
-  }
-  res.tracking_rmse = err_count ? std::sqrt(sq_err / static_cast<double>(err_count)) : 0.0;
-  res.min_clearance = std::isfinite(clearance) ? clearance : std::numeric_limits<double>::quiet_NaN();
-  const auto st = estimator->status();
-  res.filter_faults = st.faults;
-  res.measurements_rejected = st.rejected;
-  std::vector<float> times = res.plan_times_ms;
-  res.planning_time_ms_median = median(times);
+  if (trace) trace_end(*trace, res.ticks, robot, world);
+  metrics.finish(executor.min_clearance(), estimator->status());
   return res;
 }
 
