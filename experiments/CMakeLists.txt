@@ -2,7 +2,7 @@
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp episode/executor.cpp episode/metrics.cpp episode/trace.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp
+add_library(foresight_experiments plugins.cpp spec.cpp trial.cpp episode/executor.cpp episode/metrics.cpp episode/trace.cpp episode/fallback.cpp episode/calibration.cpp recorder.cpp summary.cpp statistics.cpp baseline.cpp run.cpp
             track.cpp tracking.cpp pedestrians.cpp tools.cpp results_io.cpp episode.cpp plot.cpp report.cpp render.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments

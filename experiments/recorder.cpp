@@ -38,6 +38,8 @@ CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INT
   planning_time_ms_total REAL, planning_time_ms_median REAL, expansions_total INTEGER,
   estimation_time_ms REAL, risk_time_ms REAL, tracking_rmse REAL, min_clearance REAL,
   filter_faults INTEGER, measurements_rejected INTEGER, plan_times_ms BLOB,
+  filter_time_ms REAL, forecast_time_ms REAL, collisions INTEGER, fallback_ticks INTEGER,
+  risk_checks INTEGER, risk_check_hits INTEGER, risk_check_predicted REAL,
   PRIMARY KEY (config, trial, method));
 CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, run INTEGER NOT NULL,
   rmse REAL, pred1 REAL, pred5 REAL, pred10 REAL, nees REAL, nees_in_band REAL, step_us REAL,
@@ -107,7 +109,7 @@ Recorder::Recorder(const std::string& path, Append) {
 
 void Recorder::prepare_inserts() {
   sqlite3_prepare_v2(db_,
-                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                      -1, &insert_, nullptr);
   sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
                      &insert_tracking_, nullptr);
@@ -225,6 +227,13 @@ void Recorder::add(const TrialResult& r) {
   sqlite3_bind_int64(st, k++, r.measurements_rejected);
   sqlite3_bind_blob(st, k++, r.plan_times_ms.data(),
                     static_cast<int>(r.plan_times_ms.size() * sizeof(float)), SQLITE_TRANSIENT);
+  real(r.filter_time_ms);
+  real(r.forecast_time_ms);
+  sqlite3_bind_int64(st, k++, r.collisions);
+  sqlite3_bind_int64(st, k++, r.fallback_ticks);
+  sqlite3_bind_int64(st, k++, r.risk_checks);
+  sqlite3_bind_int64(st, k++, r.risk_check_hits);
+  real(r.risk_check_predicted);
   finish(st);
 }
 
@@ -354,6 +363,19 @@ std::vector<TrialResult> read_trials(const std::string& path) {
     const int bytes = sqlite3_column_bytes(st, k++);
     r.plan_times_ms.resize(static_cast<size_t>(bytes) / sizeof(float));
     if (bytes > 0) std::memcpy(r.plan_times_ms.data(), blob, r.plan_times_ms.size() * sizeof(float));
+    // Columns added later (absent from older databases: filter time = the estimation time).
+    if (sqlite3_column_count(st) > k + 6) {
+      r.filter_time_ms = real();
+      r.forecast_time_ms = real();
+      r.collisions = sqlite3_column_int64(st, k++);
+      r.fallback_ticks = sqlite3_column_int64(st, k++);
+      r.risk_checks = sqlite3_column_int64(st, k++);
+      r.risk_check_hits = sqlite3_column_int64(st, k++);
+      r.risk_check_predicted = real();
+    } else {
+      r.filter_time_ms = r.estimation_time_ms;
+      r.collisions = r.failure == "collision" ? 1 : 0;
+    }
     out.push_back(std::move(r));
   }
   sqlite3_finalize(st);

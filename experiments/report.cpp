@@ -342,6 +342,36 @@ std::string planning_charts(const json& s) {
   return h;
 }
 
+// Requested against realised risk of the groups whose method asks for a path-risk
+// bound (summary.json "calibration"): one point per group, the realised plan
+// collision frequency with its Wilson 95 % interval beside the bound.
+std::string calibration_chart(const json& s) {
+  std::vector<std::string> labels;
+  Series requested{"requested bound", {}, {}, {}}, realised{"realised (Wilson 95 %)", {}, {}, {}};
+  for (const auto& g : s.value("groups", json::array())) {
+    const json c = g.value("calibration", json::object());
+    if (!c.value("requested", json(nullptr)).is_number() || !c.value("realised", json(nullptr)).is_number()) continue;
+    labels.push_back(g["config"].value("label", "") + " · " + g.value("method", ""));
+    const double nan = std::nan("");
+    requested.y.push_back(c["requested"].get<double>());
+    requested.lo.push_back(nan);
+    requested.hi.push_back(nan);
+    realised.y.push_back(c["realised"].get<double>());
+    realised.lo.push_back(c["realised_ci95"][0].get<double>());
+    realised.hi.push_back(c["realised_ci95"][1].get<double>());
+  }
+  if (labels.empty()) return "";
+  std::vector<double> x(labels.size());
+  for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(i);
+  LineOptions o;
+  o.xlabels = labels;
+  return "<h2>Calibration</h2>\n<p>Per risk-bounded group: the requested path-risk bound and the realised "
+         "frequency of plans that met a true obstacle within their forecast window (summary.md, "
+         "\"Calibration\").</p>\n<div class=\"charts\"><figure>" +
+         line_chart("Requested against realised risk", "group", "risk per plan", x, {requested, realised}, o) +
+         "</figure></div>\n";
+}
+
 // Charts of a tracking study's summary.json.
 std::string tracking_charts(const json& s) {
   std::vector<std::string> scenarios, filters;
@@ -554,7 +584,7 @@ std::string make_report(const std::string& dir, const ReportOptions& options, Re
     if (text.rfind("# ", 0) == 0 && at != std::string::npos) text = text.substr(at + 1);
     body += markdown_html(text);
   }
-  body += "</section>\n<section id=\"charts\">" + (tracking ? tracking_charts(s) : planning_charts(s)) + "</section>\n";
+  body += "</section>\n<section id=\"charts\">" + (tracking ? tracking_charts(s) : planning_charts(s) + calibration_chart(s)) + "</section>\n";
   std::string html = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" +
                      xml_escape(s.value("experiment", "report")) + " — foresight report</title><style>" + kStyle +
                      "</style><script>window.onerror=function(m,u,l){var s=document.getElementById('status');"

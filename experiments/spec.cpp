@@ -47,6 +47,16 @@ ParamSpecs episode_params() {
                      "consecutive ticks without a path before a no_path failure"),
       param::integer("expansion_limit", 0, 0, 1e15, "planner expansions per call; 0 = none"),
       param::number("time_limit_ms", 0.0, 0.0, 1e9, "planner wall-clock per call; 0 = none"),
+      param::choice("on_no_path", "least_risk", {"stay", "least_risk", "retreat"},
+                    "a tick without a plan: stay (the robot freezes: the paper's reading), least_risk "
+                    "(the wait or move least likely occupied at the next tick, never a static cell) or "
+                    "retreat (back along its trail to the latest cell predicted free, else least_risk)"),
+      param::choice("on_collision", "fail", {"fail", "continue"},
+                    "fail: a collision ends the trial; continue: collisions are counted (`collisions`) "
+                    "and the trial fails only by no_path or timeout"),
+      param::integer("warmup_ticks", 0, 0, 1e6,
+                     "ticks the robot first spends observing (no planning, moving only as on_no_path "
+                     "says), counted in its ticks"),
   };
 }
 
@@ -520,6 +530,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
       cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
       cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
+      cfg.episode.on_no_path = ep["on_no_path"].get<std::string>();
+      cfg.episode.continue_after_collision = ep["on_collision"].get<std::string>() == "continue";
+      cfg.episode.warmup_ticks = ep["warmup_ticks"].get<int>();
       if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
         cfg.episode.max_ticks =
             4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());

@@ -32,6 +32,9 @@ struct EpisodeSpec {
   int max_no_path_ticks = 10;
   long long expansion_limit = 0;
   double time_limit_ms = 0.0;
+  std::string on_no_path = "least_risk";  // stay | least_risk | retreat (experiments/episode/fallback.hpp)
+  bool continue_after_collision = false;  // on_collision: "continue" counts collisions, "fail" ends the trial
+  int warmup_ticks = 0;                   // ticks the robot observes at its start before it plans
 };
 
 struct ConfigSpec {

@@ -20,6 +20,14 @@ std::string fixed(double v, int digits) {
   return b;
 }
 
+double requested_risk_bound(const MethodSpec& method) {
+  for (const json* part : {&method.planner, &method.risk})
+    if (part->is_object())
+      for (const char* key : {"bound", "risk_bound"})
+        if (part->contains(key) && (*part)[key].is_number()) return (*part)[key].get<double>();
+  return std::nan("");
+}
+
 const std::vector<std::string>& bootstrap_metrics() {
   static const std::vector<std::string> m = {"path_length_mean", "planning_time_ms_mean",
                                              "planning_time_ms_total_mean", "plans_mean",
@@ -126,6 +134,10 @@ json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& resul
       double plan_time = 0;
       std::map<std::string, long long> failures;
       Moments path, rmse, ticks, plan_total, plans_per, clearance, est, risk;
+      Moments filter_t, forecast_t, plan_t, tick_t, collisions, fallback;
+      long long collided = 0, checks = 0, check_hits = 0;
+      double predicted = 0.0;
+      long long predicted_checks = 0;
       std::vector<float> calls;
       for (const auto& r : results) {
         if (r.config != cfg.index || r.method != static_cast<int>(m)) continue;
@@ -148,6 +160,20 @@ json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& resul
         clearance.add(r.min_clearance);
         est.add(r.ticks > 0 ? r.estimation_time_ms / r.ticks : std::nan(""));
         risk.add(r.ticks > 0 ? r.risk_time_ms / r.ticks : std::nan(""));
+        const double per = r.ticks > 0 ? 1.0 / r.ticks : std::nan("");
+        filter_t.add(r.filter_time_ms * per);
+        forecast_t.add(r.forecast_time_ms * per);
+        plan_t.add(r.planning_time_ms_total * per);
+        tick_t.add((r.filter_time_ms + r.forecast_time_ms + r.risk_time_ms + r.planning_time_ms_total) * per);
+        collisions.add(static_cast<double>(r.collisions));
+        fallback.add(static_cast<double>(r.fallback_ticks));
+        if (r.collisions > 0) ++collided;
+        checks += r.risk_checks;
+        check_hits += r.risk_check_hits;
+        if (std::isfinite(r.risk_check_predicted)) {
+          predicted += r.risk_check_predicted;
+          predicted_checks += r.risk_checks;
+        }
         calls.insert(calls.end(), r.plan_times_ms.begin(), r.plan_times_ms.end());
       }
       const auto ci = wilson95(trials - successes, trials);
@@ -172,6 +198,28 @@ json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& resul
       g["min_clearance_mean"] = number_or_null(clearance.mean());
       g["estimation_time_ms_per_tick_mean"] = number_or_null(est.mean());
       g["risk_time_ms_per_tick_mean"] = number_or_null(risk.mean());
+      g["filter_time_ms_per_tick_mean"] = number_or_null(filter_t.mean());
+      g["forecast_time_ms_per_tick_mean"] = number_or_null(forecast_t.mean());
+      g["planning_time_ms_per_tick_mean"] = number_or_null(plan_t.mean());
+      g["tick_time_ms_mean"] = number_or_null(tick_t.mean());
+      g["collisions_mean"] = number_or_null(collisions.mean());
+      g["collision_trials"] = collided;
+      const auto cc = wilson95(collided, trials);
+      g["collision_rate"] = trials ? static_cast<double>(collided) / static_cast<double>(trials) : 0.0;
+      g["collision_rate_ci95"] = {cc.first, cc.second};
+      g["fallback_ticks_mean"] = number_or_null(fallback.mean());
+      // Calibration (experiments/episode/calibration.hpp): plans checked against the truth.
+      const MethodSpec& method_spec = cfg.methods[m];
+      const double bound = requested_risk_bound(method_spec);
+      const auto pc = wilson95(check_hits, checks);
+      g["calibration"] = {
+          {"requested", number_or_null(bound)},
+          {"checks", checks},
+          {"hits", check_hits},
+          {"realised", checks ? json(static_cast<double>(check_hits) / static_cast<double>(checks)) : json(nullptr)},
+          {"realised_ci95", checks ? json{pc.first, pc.second} : json(nullptr)},
+          {"predicted_mean", predicted_checks ? json(predicted / static_cast<double>(predicted_checks)) : json(nullptr)},
+          {"within_bound", std::isfinite(bound) && checks ? json(pc.first <= bound) : json(nullptr)}};
       g["filter_faults"] = faults;
       const auto cis = bootstrap_ratio_ci95(
           boot, kBootstrapReplicates,
@@ -247,11 +295,41 @@ std::string paper_cell(const json& v, const std::string& metric) {
 }
 }  // namespace
 
+std::string calibration_markdown(const ExperimentSpec& spec, const json& s) {
+  std::string rows;
+  for (const auto& cfg : spec.configs)
+    for (const auto& m : spec.methods) {
+      const json* g = find_group(s, cfg.index, m);
+      if (!g || !g->contains("calibration")) continue;
+      const json& c = (*g)["calibration"];
+      if (!c["requested"].is_number() && !c["predicted_mean"].is_number()) continue;
+      const auto& ci = c["realised_ci95"];
+      rows += "| " + cfg.label + " | " + m + " | " +
+              (c["requested"].is_number() ? fixed(c["requested"].get<double>(), 3) : "–") + " | " +
+              (c["predicted_mean"].is_number() ? fixed(c["predicted_mean"].get<double>(), 4) : "–") + " | " +
+              std::to_string(c["checks"].get<long long>()) + " | " + std::to_string(c["hits"].get<long long>()) +
+              " | " + (c["realised"].is_number() ? fixed(c["realised"].get<double>(), 4) : "–") + " [" +
+              (ci.is_array() ? fixed(ci[0].get<double>(), 4) + ", " + fixed(ci[1].get<double>(), 4) : "–") +
+              "] | " +
+              (c["within_bound"].is_boolean() ? (c["within_bound"].get<bool>() ? "yes" : "**no**") : "–") + " |\n";
+    }
+  if (rows.empty()) return "";
+  return "## Calibration\n\nPlans checked against the true future over their forecast window (one plan per "
+         "non-overlapping window of H + 1 ticks, experiments/episode/calibration.hpp): the requested "
+         "path-risk bound, the mean predicted risk of the checked plans (Boole's bound over the occupancy "
+         "probabilities), and the realised collision frequency with its Wilson 95 % interval. The bound "
+         "is met when the interval's lower end does not exceed it.\n\n"
+         "| configuration | method | requested | predicted | checks | collided | realised [95 %] | bound met |\n"
+         "|---|---|---|---|---|---|---|---|\n" + rows + "\n";
+}
+
 std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
   std::string md = "# " + spec.name + "\n\n";
   md += "seed " + std::to_string(spec.seed) + ", " + std::to_string(spec.trials) +
         " trials per configuration, version " + version_string() + "\n\n";
   for (const auto& tab : spec.tables) {
+    // Beside a planning-time metric, the whole tick (filter, forecast, risk build and plan).
+    const bool tick_column = tab.metric.rfind("planning_time", 0) == 0;
     md += "## " + tab.title + "\n\n| configuration |";
     std::string sep = "|---|";
     for (const auto& m : spec.methods) {
@@ -259,6 +337,10 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       sep += "---|";
       if (tab.paper.contains(m)) {
         md += " " + m + " (paper) |";
+        sep += "---|";
+      }
+      if (tick_column) {
+        md += " " + m + " whole tick |";
         sep += "---|";
       }
     }
@@ -270,6 +352,7 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
         const json* g = find_group(s, ci, m);
         md += " " + (g ? metric_cell(*g, tab.metric) : std::string("–")) + " |";
         if (tab.paper.contains(m)) md += " " + paper_cell(tab.paper[m][c], tab.metric) + " |";
+        if (tick_column) md += " " + (g ? fixed(num(*g, "tick_time_ms_mean"), 3) : std::string("–")) + " |";
       }
       md += "\n";
     }
@@ -319,8 +402,8 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       return marks.count({column, m}) ? std::string(" †") : std::string();
     };
     md += "### " + cfg.label + "\n\n";
-    md += "| method | trials | failure rate | failures | path length | plan ms (mean) | plan ms (median) | plans/trial | expansions/call | tracking RMSE |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| method | trials | failure rate | failures | path length | plan ms (mean) | plan ms (median) | plans/trial | expansions/call | tracking RMSE | collisions/trial | tick ms: filter + forecast + risk + plan = whole |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : spec.methods) {
       const json* g = find_group(s, cfg.index, m);
       if (!g) continue;
@@ -332,11 +415,17 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
             " | " + with_ci(*g, "path_length_mean", 1) + mark("path_length", m) + " | " +
             with_ci(*g, "planning_time_ms_mean", 3) + mark("planning_time_ms", m) + " | " +
             fixed(num(*g, "planning_time_ms_median"), 3) + " | " + with_ci(*g, "plans_mean", 1) + " | " +
-            with_ci(*g, "expansions_mean", 1) + " | " + with_ci(*g, "tracking_rmse_mean", 3) + " |\n";
+            with_ci(*g, "expansions_mean", 1) + " | " + with_ci(*g, "tracking_rmse_mean", 3) + " | " +
+            fixed(num(*g, "collisions_mean"), 2) + " | " + fixed(num(*g, "filter_time_ms_per_tick_mean"), 3) +
+            " + " + fixed(num(*g, "forecast_time_ms_per_tick_mean"), 3) + " + " +
+            fixed(num(*g, "risk_time_ms_per_tick_mean"), 3) + " + " +
+            fixed(num(*g, "planning_time_ms_per_tick_mean"), 3) + " = " + fixed(num(*g, "tick_time_ms_mean"), 3) +
+            " |\n";
     }
     md += "\n";
     if (!notes.empty()) md += "† Significant pairs (Holm-adjusted over the experiment):\n\n" + notes + "\n";
   }
+  md += calibration_markdown(spec, s);
   return md;
 }
 

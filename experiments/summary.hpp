@@ -63,6 +63,11 @@ constexpr int kBootstrapReplicates = 2000;
 /// The mean metrics that carry a bootstrap interval `M_ci95` in each group.
 const std::vector<std::string>& bootstrap_metrics();
 
+/// The path-level risk bound a method asks its planner for (its planner's or
+/// risk model's `bound` or `risk_bound`, e.g. risk_bounded's Delta), or NaN
+/// when it asks for none.
+double requested_risk_bound(const MethodSpec& method);
+
 /// summary.json: experiment, seed, version, groups (DESIGN.md §4).
 json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& results);
 

@@ -7,12 +7,17 @@
 //   3. the risk model turns the forecast into blocked-cell layers;
 //   4. the replanning policy decides whether to call the planner, which
 //      plans from (a, k) to the goal;
-//   5. the robot takes the next step of its plan to b (or waits in a when
-//      it has none), while every obstacle moves c_i -> d_i;
+//   5. the robot takes the next step of its plan to b (when it has none, the
+//      episode's on_no_path fallback chooses b: experiments/episode/fallback.hpp),
+//      while every obstacle moves c_i -> d_i (experiments/episode/executor.hpp);
 //   6. collision when b == d_i (same cell) or a == d_i && b == c_i (swap).
-// The trial succeeds when the robot stands on the goal; it fails with
-// `collision`, `no_path` (no path for more than max_no_path_ticks ticks in a
-// row), `timeout` (more than max_ticks ticks) or `invalid_world`.
+// During the first warmup_ticks ticks the robot only observes (steps 1-3,
+// then the fallback's move). The trial succeeds when the robot stands on the
+// goal; it fails with `collision` (unless on_collision is "continue": then
+// collisions are counted and the trial goes on), `no_path` (no path for more
+// than max_no_path_ticks ticks in a row), `timeout` (more than max_ticks
+// ticks) or `invalid_world`. Metrics: experiments/episode/metrics.hpp; the
+// calibration check of plans against the truth: experiments/episode/calibration.hpp.
 //
 // Every method of a trial builds the same world and sensor streams from
 // seeds derived from (experiment seed, configuration, trial), so
@@ -20,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,13 +47,21 @@ struct TrialResult {
   double planning_time_ms_total = 0.0;
   double planning_time_ms_median = 0.0;
   long long expansions_total = 0;
-  double estimation_time_ms = 0.0;  // estimator steps and forecasts, whole trial
+  double estimation_time_ms = 0.0;  // estimator steps and forecasts, whole trial (filter + forecast)
   double risk_time_ms = 0.0;        // risk-map builds, whole trial
   double tracking_rmse = 0.0;       // position error of the current estimates vs truth, cells
   double min_clearance = 0.0;       // closest true obstacle to the robot, cells (Euclidean); NaN without obstacles
   long long filter_faults = 0;
   long long measurements_rejected = 0;
   std::vector<float> plan_times_ms;  // every planning call
+  double filter_time_ms = 0.0;       // estimator steps (predict + update), whole trial
+  double forecast_time_ms = 0.0;     // forecasts over the horizon, whole trial
+  long long collisions = 0;          // ticks with a collision (more than 1 only with on_collision continue)
+  long long fallback_ticks = 0;      // ticks the robot moved by the on_no_path fallback
+  long long risk_checks = 0;         // plans checked against the true future (episode/calibration.hpp)
+  long long risk_check_hits = 0;     // of those, the plans that would have collided within the horizon
+  double risk_check_predicted = std::numeric_limits<double>::quiet_NaN();  // their summed predicted risk
+                                     // (Boole's bound), NaN without probability layers
 };
 
 struct EpisodeTrace;  // experiments/episode.hpp

@@ -35,6 +35,7 @@ void TrialMetrics::moved(Cell a, Cell b) {
 }
 
 void TrialMetrics::finish(double min_clearance, const estimators::EstimatorStatus& status) {
+  r_.estimation_time_ms = r_.filter_time_ms + r_.forecast_time_ms;
   r_.tracking_rmse = err_count_ ? std::sqrt(sq_err_ / static_cast<double>(err_count_)) : 0.0;
   r_.min_clearance = min_clearance;
   r_.filter_faults = status.faults;

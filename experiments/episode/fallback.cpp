@@ -1,0 +1,63 @@
+#include "experiments/episode/fallback.hpp"
+
+#include <stdexcept>
+
+#include "planners/grid_moves.hpp"
+
+namespace foresight::experiments {
+
+NoPathMove no_path_move(const std::string& name) {
+  if (name == "stay") return NoPathMove::stay;
+  if (name == "least_risk") return NoPathMove::least_risk;
+  if (name == "retreat") return NoPathMove::retreat;
+  throw std::invalid_argument("unknown on_no_path: " + name);
+}
+
+double next_tick_risk(const planners::RiskMap& risk, int index) {
+  if (risk.has_probability()) return risk.probability(index, 1);
+  return risk.blocked(index, 1) ? 1.0 : 0.0;
+}
+
+namespace {
+bool adjacent_move(const Grid& g, Cell from, Cell to) {
+  for (int m = 0; m < planners::moves::count(g); ++m)
+    if (from.x + planners::moves::kDx[m] == to.x && from.y + planners::moves::kDy[m] == to.y)
+      return planners::moves::geometric(g, from.x, from.y, m) && !g.blocked(to);
+  return false;
+}
+
+Cell least_risk(const planners::RiskMap& risk, Cell robot) {
+  const Grid& g = risk.grid();
+  Cell best = robot;
+  double lowest = next_tick_risk(risk, g.index(robot));
+  for (int m = 0; m < planners::moves::count(g); ++m) {
+    if (!planners::moves::geometric(g, robot.x, robot.y, m)) continue;
+    const Cell c{robot.x + planners::moves::kDx[m], robot.y + planners::moves::kDy[m]};
+    if (g.blocked(c)) continue;
+    const double r = next_tick_risk(risk, g.index(c));
+    if (r < lowest) {
+      lowest = r;
+      best = c;
+    }
+  }
+  return best;
+}
+}  // namespace
+
+Cell fallback_move(NoPathMove how, const planners::RiskMap& risk, Cell robot, std::vector<Cell>& trail) {
+  if (how == NoPathMove::stay) return robot;
+  if (how == NoPathMove::retreat) {
+    const Grid& g = risk.grid();
+    const double here = next_tick_risk(risk, g.index(robot));
+    for (size_t i = trail.size(); i-- > 0;) {
+      const Cell c = trail[i];
+      if (!adjacent_move(g, robot, c) || risk.blocked(g.index(c), 1) || next_tick_risk(risk, g.index(c)) > here)
+        continue;
+      trail.resize(i);
+      return c;
+    }
+  }
+  return least_risk(risk, robot);
+}
+
+}  // namespace foresight::experiments
