@@ -6,7 +6,7 @@
 # (pedestrians.json).
 #   experiments/reproduce.sh        quick: 50 trials per configuration, 20 runs per
 #                                   filter and scenario, every 4th pedestrian window
-#   FULL=1 experiments/reproduce.sh the paper's 100 trials, 100 runs, every window
+#   FULL=1 experiments/reproduce.sh 100 trials (the paper gives no count), 100 runs, every window
 # Extra arguments go to the paper's run (e.g. --jobs 1).
 set -eu
 cd "$(dirname "$0")/.."
