@@ -11,14 +11,11 @@
 
 #include "core/forecast.hpp"
 #include "estimators/estimator.hpp"
-#include "experiments/trial.hpp"
+#include "experiments/rows.hpp"
 #include "planners/planner.hpp"
 #include "worlds/world.hpp"
 
 namespace foresight::experiments {
-
-/// Median of `v` (reorders it); NaN when empty.
-double median(std::vector<float>& v);
 
 class TrialMetrics {
  public:

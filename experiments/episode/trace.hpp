@@ -7,7 +7,7 @@
 
 #include "core/forecast.hpp"
 #include "core/measurement.hpp"
-#include "experiments/episode.hpp"
+#include "experiments/episode/episode.hpp"
 #include "planners/planner.hpp"
 #include "worlds/world.hpp"
 

@@ -12,10 +12,10 @@
 #include "core/random.hpp"
 #include "experiments/episode/calibration.hpp"
 #include "experiments/episode/fallback.hpp"
-#include "experiments/plugins.hpp"
-#include "experiments/spec.hpp"
-#include "experiments/statistics.hpp"
-#include "experiments/trial.hpp"
+#include "experiments/spec/plugins.hpp"
+#include "experiments/spec/spec.hpp"
+#include "experiments/analysis/statistics.hpp"
+#include "experiments/episode/trial.hpp"
 #include "planners/grid_moves.hpp"
 
 using namespace foresight;
