@@ -31,12 +31,12 @@ ExperimentSpec load_text(const std::string& text, const Plugins& plugins) {
 }
 
 const Plugins& builtin() {
-  static const Plugins p = [] {
-    Plugins q;
-    register_builtin(q);
+  static const Plugins* p = [] {
+    auto* q = new Plugins;  // kept for the process (Plugins cannot be copied or moved)
+    register_builtin(*q);
     return q;
   }();
-  return p;
+  return *p;
 }
 
 }  // namespace
@@ -68,12 +68,16 @@ TEST(Fallback, NeverEntersAStaticCell) {
       ASSERT_FALSE(grid.blocked(next)) << "round " << round;
       const int dx = std::abs(next.x - robot.x), dy = std::abs(next.y - robot.y);
       ASSERT_LE(std::max(dx, dy), 1);
-      if (grid.connectivity() == Connectivity::four) ASSERT_LE(dx + dy, 1);
+      if (grid.connectivity() == Connectivity::four) {
+        ASSERT_LE(dx + dy, 1);
+      }
       if (dx == 1 && dy == 1) {
         ASSERT_FALSE(grid.blocked(Cell{next.x, robot.y}));
         ASSERT_FALSE(grid.blocked(Cell{robot.x, next.y}));
       }
-      if (how == NoPathMove::stay) ASSERT_EQ(next, robot);
+      if (how == NoPathMove::stay) {
+        ASSERT_EQ(next, robot);
+      }
       if (how == NoPathMove::least_risk && !(next == robot)) {
         ++moved;
         // It moved only to a cell free at the next tick, away from a blocked one.
