@@ -15,7 +15,7 @@
 // previous checked one (a check at t0, the next at t0 + H + 1 or later), so
 // that the checks of a trial are nearly independent Bernoulli draws; the
 // realised frequency hits / checks then carries a Wilson interval
-// (experiments/summary.hpp) to set against the requested bound.
+// (experiments/analysis/summary.hpp) to set against the requested bound.
 #pragma once
 
 #include <vector>

@@ -4,7 +4,7 @@
 // cost nothing). Tracking RMSE is the root mean square distance between the
 // current estimates (forecast layer 0) and the true positions, over every
 // tracked obstacle and tick. Times are wall clock per phase of the tick
-// (experiments/trial.hpp); the planner's own statistics are summed per call.
+// (experiments/rows.hpp); the planner's own statistics are summed per call.
 #pragma once
 
 #include <vector>

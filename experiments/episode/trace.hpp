@@ -1,5 +1,5 @@
 // The trace hook of the trial runner: what a recorded episode keeps of each
-// tick (experiments/episode.hpp has the format). run_trial calls it only
+// tick (experiments/episode/episode.hpp has the format). run_trial calls it only
 // when it was given a trace, so an unrecorded trial allocates nothing for it.
 #pragma once
 

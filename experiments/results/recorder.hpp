@@ -11,7 +11,7 @@
 //          estimation_time_ms, risk_time_ms, tracking_rmse, min_clearance,
 //          filter_faults, measurements_rejected, plan_times_ms BLOB (float32 array),
 //          filter_time_ms, forecast_time_ms, collisions, fallback_ticks, risk_checks,
-//          risk_check_hits, risk_check_predicted)   (experiments/trial.hpp)
+//          risk_check_hits, risk_check_predicted)   (experiments/rows.hpp)
 //   tracking_runs(scenario, filter, run, rmse, pred1, pred5, pred10, nees,
 //          nees_in_band, step_us, diverged, faults)   (tracking studies; configs are
 //          the scenarios and methods the filters)
