@@ -11,6 +11,7 @@ add_library(foresight_experiments
   rows.cpp version.cpp
   spec/plugins.cpp spec/spec.cpp
   episode/trial.cpp episode/episode.cpp
+  episode/executor.cpp episode/metrics.cpp episode/trace.cpp episode/fallback.cpp episode/calibration.cpp
   results/sqlite.cpp results/recorder.cpp results/episode_store.cpp results/results_io.cpp results/tidy.cpp
   run/run.cpp
   analysis/statistics.cpp analysis/summary.cpp analysis/baseline.cpp

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,13 +25,21 @@ struct TrialResult {
   double planning_time_ms_total = 0.0;
   double planning_time_ms_median = 0.0;
   long long expansions_total = 0;
-  double estimation_time_ms = 0.0;  // estimator steps and forecasts, whole trial
+  double estimation_time_ms = 0.0;  // estimator steps and forecasts, whole trial (filter + forecast)
   double risk_time_ms = 0.0;        // risk-map builds, whole trial
   double tracking_rmse = 0.0;       // position error of the current estimates vs truth, cells
   double min_clearance = 0.0;       // closest true obstacle to the robot, cells (Euclidean); NaN without obstacles
   long long filter_faults = 0;
   long long measurements_rejected = 0;
   std::vector<float> plan_times_ms;  // every planning call
+  double filter_time_ms = 0.0;       // estimator steps (predict + update), whole trial
+  double forecast_time_ms = 0.0;     // forecasts over the horizon, whole trial
+  long long collisions = 0;          // ticks with a collision (more than 1 only with on_collision continue)
+  long long fallback_ticks = 0;      // ticks the robot moved by the on_no_path fallback
+  long long risk_checks = 0;         // plans checked against the true future (episode/calibration.hpp)
+  long long risk_check_hits = 0;     // of those, the plans that would have collided within the horizon
+  double risk_check_predicted = std::numeric_limits<double>::quiet_NaN();  // their summed predicted risk
+                                     // (Boole's bound), NaN without probability layers
 };
 
 /// The median of `v` (reorders it; NaN when empty): the statistic of the

@@ -33,6 +33,8 @@ CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INT
   planning_time_ms_total REAL, planning_time_ms_median REAL, expansions_total INTEGER,
   estimation_time_ms REAL, risk_time_ms REAL, tracking_rmse REAL, min_clearance REAL,
   filter_faults INTEGER, measurements_rejected INTEGER, plan_times_ms BLOB,
+  filter_time_ms REAL, forecast_time_ms REAL, collisions INTEGER, fallback_ticks INTEGER,
+  risk_checks INTEGER, risk_check_hits INTEGER, risk_check_predicted REAL,
   PRIMARY KEY (config, trial, method));
 CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, run INTEGER NOT NULL,
   rmse REAL, pred1 REAL, pred5 REAL, pred10 REAL, nees REAL, nees_in_band REAL, step_us REAL,
@@ -86,7 +88,7 @@ Recorder::Recorder(const std::string& path, Append) {
 
 void Recorder::prepare_inserts() {
   auto prepare = [&](const char* sql) { return std::make_unique<sqlite::Statement>(db_->get(), sql); };
-  insert_ = prepare("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  insert_ = prepare("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   insert_tracking_ = prepare("INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   insert_pedestrians_ = prepare("INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
   // A database resumed from before episodes were recorded lacks their table.
@@ -179,6 +181,13 @@ void Recorder::add(const TrialResult& r) {
   st.bind(k++, r.filter_faults);
   st.bind(k++, r.measurements_rejected);
   st.bind_blob(k++, r.plan_times_ms.data(), r.plan_times_ms.size() * sizeof(float));
+  st.bind_real(k++, r.filter_time_ms);
+  st.bind_real(k++, r.forecast_time_ms);
+  st.bind(k++, r.collisions);
+  st.bind(k++, r.fallback_ticks);
+  st.bind(k++, r.risk_checks);
+  st.bind(k++, r.risk_check_hits);
+  st.bind_real(k++, r.risk_check_predicted);
   st.run();
 }
 
@@ -263,6 +272,19 @@ std::vector<TrialResult> read_trials(const std::string& path) {
     const std::string blob = st->blob(k++);
     r.plan_times_ms.resize(blob.size() / sizeof(float));
     if (!blob.empty()) std::memcpy(r.plan_times_ms.data(), blob.data(), r.plan_times_ms.size() * sizeof(float));
+    // Columns added later (absent from older databases: filter time = the estimation time).
+    if (st->columns() > k + 6) {
+      r.filter_time_ms = st->real(k++);
+      r.forecast_time_ms = st->real(k++);
+      r.collisions = st->int64(k++);
+      r.fallback_ticks = st->int64(k++);
+      r.risk_checks = st->int64(k++);
+      r.risk_check_hits = st->int64(k++);
+      r.risk_check_predicted = st->real(k++);
+    } else {
+      r.filter_time_ms = r.estimation_time_ms;
+      r.collisions = r.failure == "collision" ? 1 : 0;
+    }
     out.push_back(std::move(r));
   }
   return out;
