@@ -29,12 +29,14 @@ struct EstimatorSetup {
   double dt = 1.0;            // seconds per tick
   double measurement_std = 0.3;  // sensor position noise per axis, cells
   std::uint64_t seed = 1;        // the trial's estimator stream (particle filters)
+  SensorModel sensor;            // what the measurements are (kind, noise, station)
 };
 
 /// What a filter bank can do and needs.
 struct EstimatorCapabilities {
   bool needs_truth = false;  // reads the true future (oracle): gets a TruthWindow each step
-  bool position_measurements = true;  // takes the position measurements trial sensors make
+  bool position_measurements = true;        // takes position measurements (gaussian_position)
+  bool range_bearing_measurements = false;  // takes range-bearing measurements (range_bearing sensor)
 };
 
 /// Counters of trouble, reported as results (never exceptions).

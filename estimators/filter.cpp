@@ -87,9 +87,9 @@ auto dispatch(const std::string& type, const Params& p, const FilterContext& c, 
   auto with_motion = [&](auto m) {
     if (p.string("measurement") == "range_bearing") {
       RangeBearingMeasurement z;
-      z.sensor = Vec2d(p.number("sensor_x"), p.number("sensor_y"));
-      z.range_std = p.number("range_std");
-      z.bearing_std = p.number("bearing_std");
+      z.sensor = c.sensor_given ? c.sensor : Vec2d(p.number("sensor_x"), p.number("sensor_y"));
+      z.range_std = c.sensor_given ? c.range_std : p.number("range_std");
+      z.bearing_std = c.sensor_given ? c.bearing_std : p.number("bearing_std");
       return with_filter(m, z);
     }
     return with_filter(m, PositionMeasurement{r});
@@ -234,7 +234,9 @@ class FilterBank final : public Estimator {
  public:
   FilterBank(std::string type, Params p) : type_(std::move(type)), p_(std::move(p)) {}
   EstimatorCapabilities capabilities() const override {
-    return {.needs_truth = false, .position_measurements = p_.string("measurement") == "position"};
+    const bool position = p_.string("measurement") == "position";
+    return {.needs_truth = false, .position_measurements = position,
+            .range_bearing_measurements = !position};
   }
   void reset(const EstimatorSetup& setup) override {
     FilterContext c;
@@ -242,6 +244,12 @@ class FilterBank final : public Estimator {
     c.max_y = setup.height - 1;
     c.r = setup.measurement_std;
     c.seed = setup.seed;
+    if (setup.sensor.kind == MeasurementKind::range_bearing) {
+      c.sensor_given = true;
+      c.sensor = setup.sensor.origin;
+      c.range_std = setup.sensor.range_std;
+      c.bearing_std = setup.sensor.bearing_std;
+    }
     bank_ = dispatch(type_, p_, c, [&](auto f) -> std::unique_ptr<Estimator> {
       return std::make_unique<TypedBank<decltype(f)>>(std::move(f), setup);
     });

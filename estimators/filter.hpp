@@ -33,6 +33,11 @@ struct FilterContext {
   double max_x = -1.0, max_y = -1.0;  // cv_bounce's walls at 0 and max (< 0: none known)
   double r = 0.3;                   // position noise std when the parameter r is 0
   std::uint64_t seed = 1;           // the particle filter's stream
+  // Trials with a range_bearing sensor: its station and noise replace the
+  // estimator's sensor_x, sensor_y, range_std and bearing_std.
+  bool sensor_given = false;
+  Vec2 sensor = Vec2::Zero();
+  double range_std = 0.1, bearing_std = 0.01;
 };
 
 /// The mean and covariance of a track; the state's first `dim` entries are used.

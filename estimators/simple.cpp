@@ -1,5 +1,6 @@
 #include "estimators/simple.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "estimators/filter.hpp"
@@ -9,6 +10,8 @@ namespace foresight::estimators {
 void LastObservation::reset(const EstimatorSetup& setup) {
   setup_ = setup;
   last_.assign(static_cast<size_t>(setup.count), Vec2::Zero());
+  const double r2 = std::max(setup.measurement_std * setup.measurement_std, 1e-12);
+  cov_.assign(static_cast<size_t>(setup.count), Mat2::Identity() * r2);
   seen_.assign(static_cast<size_t>(setup.count), 0);
   status_ = {};
   tick_ = 0;
@@ -21,22 +24,30 @@ void LastObservation::step(int tick, std::span<const Measurement> zs, const Trut
       ++status_.rejected;
       continue;
     }
-    last_[static_cast<size_t>(m.id)] = m.z;
-    seen_[static_cast<size_t>(m.id)] = 1;
+    const auto i = static_cast<size_t>(m.id);
+    last_[i] = measured_position(m);
+    if (m.kind == MeasurementKind::range_bearing) {
+      // The polar noise carried to Cartesian (first order): J diag(sr^2, sb^2) J^T.
+      const double c = std::cos(m.z(1)), s = std::sin(m.z(1)), r = m.z(0);
+      Mat2 J;
+      J << c, -r * s, s, r * c;
+      const Vec2 d(setup_.sensor.range_std * setup_.sensor.range_std,
+                   setup_.sensor.bearing_std * setup_.sensor.bearing_std);
+      cov_[i] = J * d.asDiagonal() * J.transpose() + Mat2::Identity() * 1e-12;
+    }
+    seen_[i] = 1;
   }
 }
 
 void LastObservation::forecast(int horizon, Forecast& out) const {
   out.reset(tick_, setup_.count, horizon);
-  const double r2 = std::max(setup_.measurement_std * setup_.measurement_std, 1e-12);
-  const Mat2 R = Mat2::Identity() * r2;
   for (int i = 0; i < setup_.count; ++i) {
     const auto ui = static_cast<size_t>(i);
     out.set_valid(i, seen_[ui] != 0);
     if (!seen_[ui]) continue;
     for (int k = 0; k <= horizon; ++k) {
       out.mean(k, i) = last_[ui];
-      out.cov(k, i) = R;
+      out.cov(k, i) = cov_[ui];
     }
   }
 }

@@ -16,6 +16,11 @@ namespace foresight::estimators {
 
 class LastObservation final : public Estimator {
  public:
+  /// Positions directly; range and bearing as the position they name, with
+  /// the polar noise carried to Cartesian.
+  EstimatorCapabilities capabilities() const override {
+    return {.position_measurements = true, .range_bearing_measurements = true};
+  }
   void reset(const EstimatorSetup& setup) override;
   void step(int tick, std::span<const Measurement> z, const TruthWindow*) override;
   void forecast(int horizon, Forecast& out) const override;
@@ -24,6 +29,7 @@ class LastObservation final : public Estimator {
  private:
   EstimatorSetup setup_;
   std::vector<Vec2> last_;
+  std::vector<Mat2, Eigen::aligned_allocator<Mat2>> cov_;
   std::vector<unsigned char> seen_;
   EstimatorStatus status_;
   int tick_ = 0;
@@ -32,7 +38,9 @@ class LastObservation final : public Estimator {
 class Oracle final : public Estimator {
  public:
   explicit Oracle(double std) : std_(std) {}
-  EstimatorCapabilities capabilities() const override { return {.needs_truth = true}; }
+  EstimatorCapabilities capabilities() const override {
+    return {.needs_truth = true, .position_measurements = true, .range_bearing_measurements = true};
+  }
   void reset(const EstimatorSetup& setup) override {
     count_ = setup.count;
     status_ = {};

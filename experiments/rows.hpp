@@ -54,6 +54,8 @@ struct PedestrianScore {
   long long windows = 0;
   double ade = 0, fde = 0, ade_half = 0, fde_half = 0;  // means and 95 % half-widths, metres
   long long faults = 0;
+  int grid_point = -1;            // tuned studies: the grid point scored (-1: none)
+  std::vector<float> window_ade;  // per window, for the paired tests (not stored in the database)
 };
 
 }  // namespace foresight::experiments

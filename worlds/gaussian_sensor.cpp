@@ -22,6 +22,7 @@ void GaussianSensor::measure(const World& world, Cell robot, Rng& rng,
   const auto& obs = world.obstacles();
   for (size_t i = 0; i < obs.size(); ++i) {
     const double nx = noise(rng), ny = noise(rng), u = u01(rng);
+    if (!obs[i].present) continue;
     if (u >= detection_ && detection_ < 1.0) continue;
     if (range_ > 0.0 && (obs[i].p - r).norm() > range_) continue;
     out.push_back({static_cast<int>(i), obs[i].p + noise_std_ * Vec2(nx, ny)});

@@ -7,6 +7,8 @@
 #include "worlds/map_file.hpp"
 #include "worlds/map_world.hpp"
 #include "worlds/random_grid.hpp"
+#include "worlds/range_bearing_sensor.hpp"
+#include "worlds/replay.hpp"
 
 namespace foresight::worlds {
 
@@ -17,7 +19,7 @@ void World::truth_window(int horizon, TruthWindow& out) const {
   out.positions.resize(static_cast<size_t>(out.count) * static_cast<size_t>(horizon + 1));
   std::vector<Obstacle> o = obstacles_;
   for (int k = 0; k <= horizon; ++k) {
-    if (k > 0 && motion_) motion_->step(grid_, o);
+    if (k > 0 && motion_) motion_->step_to(grid_, o, tick_ + k);
     for (int i = 0; i < out.count; ++i) out.positions[static_cast<size_t>(k * out.count + i)] = o[static_cast<size_t>(i)].p;
   }
 }
@@ -106,9 +108,17 @@ void register_plugins(Registry<WorldGenerator>& worlds, Registry<ObstacleMotion>
                return std::make_unique<MapWorld>(std::move(grid), file, p, make_motion(motions, p));
              },
              MapWorld::check);
+  worlds.add("pedestrian_replay",
+             "recorded pedestrians (ETH/UCY, data/pedestrians) replayed on the scene's free area",
+             PedestrianReplay::params(),
+             [](const Params& p) { return std::make_unique<PedestrianReplay>(p); },
+             PedestrianReplay::check);
   sensors.add("gaussian_position", "obstacle positions with Gaussian noise, range limit, detection",
               GaussianSensor::params(),
               [](const Params& p) { return std::make_unique<GaussianSensor>(p); });
+  sensors.add("range_bearing", "range and bearing of every obstacle from a fixed station, Gaussian noise",
+              RangeBearingSensor::params(),
+              [](const Params& p) { return std::make_unique<RangeBearingSensor>(p); });
 }
 
 }  // namespace foresight::worlds

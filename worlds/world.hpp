@@ -18,9 +18,12 @@
 namespace foresight::worlds {
 
 /// A dynamic obstacle: continuous position and velocity, in cells and cells per tick.
+/// An obstacle that is not `present` (a recorded pedestrian before it enters
+/// or after it left the scene) is not measured and cannot be hit.
 struct Obstacle {
   Vec2 p = Vec2::Zero();
   Vec2 v = Vec2::Zero();
+  bool present = true;
 };
 
 /// How dynamic obstacles are placed and how they move (registry kind "motion").
@@ -35,6 +38,12 @@ class ObstacleMotion {
                      std::vector<Obstacle>& out) const = 0;
   /// Advances every obstacle by one tick. Deterministic.
   virtual void step(const Grid& grid, std::vector<Obstacle>& obstacles) const = 0;
+  /// The same, told the tick reached (1 after the first step): for motions
+  /// that depend on time (a replayed recording). Default: step(grid, obstacles).
+  virtual void step_to(const Grid& grid, std::vector<Obstacle>& obstacles, int tick) const {
+    (void)tick;
+    step(grid, obstacles);
+  }
 };
 
 /// The truth of one trial.
@@ -53,8 +62,8 @@ class World {
 
   /// Advances the obstacles one tick.
   void step() {
-    if (motion_) motion_->step(grid_, obstacles_);
     ++tick_;
+    if (motion_) motion_->step_to(grid_, obstacles_, tick_);
   }
 
   /// The next `horizon` ticks of truth, from a copy (for the oracle estimator).
@@ -88,6 +97,11 @@ class Sensor {
                        std::vector<Measurement>& out) const = 0;
   /// Standard deviation of the position noise per axis (cells), for the filters.
   virtual double noise_std() const = 0;
+  /// What the measurements are on `grid` (kind, noise, station), for the estimators.
+  virtual SensorModel model(const Grid& grid) const {
+    (void)grid;
+    return {.kind = MeasurementKind::position, .position_std = noise_std()};
+  }
 };
 
 /// The `dynamic_obstacles` parameter of every world generator: a motion

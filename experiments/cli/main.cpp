@@ -254,7 +254,7 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   if (!parse_experiment_command(args, opts, vm)) return 0;
   const int record = vm["record"].as<int>();
   if (record < 0) throw InputError("--record", "expected a number of trials >= 0");
-  const Study study = load_study(vm, plugins);
+  Study study = load_study(vm, plugins);
   std::optional<ExperimentSpec> planning;
   if (!study.any()) planning.emplace(load(vm, plugins));
   else if (record > 0) throw InputError("--record", "episodes are recorded for planning experiments only, not studies");
@@ -304,6 +304,7 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
   json summary;
   std::string md;
   if (study.tracking) {
+    tune_tracking(*study.tracking, jobs);  // tuned scenarios' q, on held-apart runs
     const auto runs = run_tracking_study(*study.tracking, jobs, db.string(), command, progress);
     summary = summarize_tracking(*study.tracking, runs);
     md = tracking_markdown(*study.tracking, summary);

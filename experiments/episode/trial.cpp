@@ -27,9 +27,10 @@ void record_tick(EpisodeTrace& trace, int tick, Cell robot, const worlds::World&
     t.truth.push_back(static_cast<float>(o.p.y()));
   }
   for (const auto& m : z) {
+    const Vec2 p = measured_position(m);  // range and bearing drawn where they point
     t.measured.push_back(static_cast<float>(m.id));
-    t.measured.push_back(static_cast<float>(m.z.x()));
-    t.measured.push_back(static_cast<float>(m.z.y()));
+    t.measured.push_back(static_cast<float>(p.x()));
+    t.measured.push_back(static_cast<float>(p.y()));
   }
   for (int i = 0; i < forecast.count(); ++i) {
     if (!forecast.valid(i)) {
@@ -91,7 +92,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   const Grid& grid = world.grid();
   const int n = static_cast<int>(world.obstacles().size());
   estimator->reset({grid.width(), grid.height(), n, 1.0, sensor->noise_std(),
-                    derive_seed(spec.seed, ucfg, utrial, "estimator")});
+                    derive_seed(spec.seed, ucfg, utrial, "estimator"), sensor->model(grid)});
   const bool needs_truth = estimator->capabilities().needs_truth;
   const int horizon = risk->horizon();
   if (trace) {
@@ -141,7 +142,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
     estimator->forecast(horizon, forecast);
     res.estimation_time_ms += est_clock.elapsed_ms();
     for (int i = 0; i < n; ++i) {
-      if (!forecast.valid(i)) continue;
+      if (!forecast.valid(i) || !world.obstacles()[static_cast<size_t>(i)].present) continue;
       sq_err += (forecast.mean(0, i) - world.obstacles()[static_cast<size_t>(i)].p).squaredNorm();
       ++err_count;
     }
@@ -187,7 +188,9 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
     bool hit = false;
     const Vec2 rp(next.x, next.y);
     for (int i = 0; i < n; ++i) {
-      const Vec2& p = world.obstacles()[static_cast<size_t>(i)].p;
+      const auto& o = world.obstacles()[static_cast<size_t>(i)];
+      if (!o.present) continue;  // a recorded pedestrian not in the scene (worlds/replay.hpp)
+      const Vec2& p = o.p;
       const Cell d = cell_of(p);
       if (d == next || (d == robot && before[static_cast<size_t>(i)] == next)) hit = true;
       clearance = std::min(clearance, (p - rp).norm());

@@ -681,12 +681,14 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
   for (const auto& cfg : spec.configs) {
     const std::string in_cfg = spec.configs.size() > 1 ? " (configuration '" + cfg.label + "')" : "";
     long long cells = 0, obstacles = 0;
+    MeasurementKind sensor_kind = MeasurementKind::position;
     try {
       auto gen = plugins.worlds.make(cfg.world);
       Rng rng = make_rng(derive_seed(spec.seed, cfg.world_key, 0, "world"));
       const auto world = gen->generate(rng);
       cells = world.grid().size();
       obstacles = static_cast<long long>(world.obstacles().size());
+      sensor_kind = plugins.sensors.make(cfg.sensor)->model(world.grid()).kind;
     } catch (const InputError& e) {
       input_error(root.child("world"), e.what() + in_cfg);
     }
@@ -710,10 +712,16 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
                         " (a smaller map or a shorter horizon)" + in_cfg);
       auto planner = plugins.planners.make(ms.planner);
       auto estimator = plugins.estimators.make(ms.estimator);
-      if (!estimator->capabilities().position_measurements)
+      const auto caps = estimator->capabilities();
+      const bool rb_sensor = sensor_kind == MeasurementKind::range_bearing;
+      if (!rb_sensor && !caps.position_measurements)
         input_error(at.child("estimator").child("measurement"),
-                    "trial sensors measure positions; this estimator expects other measurements" +
-                        in_cfg);
+                    "the sensor measures positions; this estimator expects range and bearing "
+                    "(the range_bearing sensor)" + in_cfg);
+      if (rb_sensor && !caps.range_bearing_measurements)
+        input_error(at.child("estimator").child("measurement"),
+                    "the range_bearing sensor measures range and bearing; this estimator expects "
+                    "positions (\"measurement\": \"range_bearing\")" + in_cfg);
       (void)plugins.policies.make(ms.replan);
       if (risk->timed() && !planner->capabilities().timed)
         input_error(at.child("planner"), "planner '" + ms.planner["type"].get<std::string>() +

@@ -9,7 +9,15 @@
 // last two observed positions: p_{n+k} = p_n + k (p_n - p_{n-1}).
 // Scene files are `frame id x y` (tabs or spaces); a track is the rows of
 // one id whose frames follow each other by `frame_step`; a larger gap starts
-// a new track.
+// a new track (worlds::read_pedestrian_recording). A scene may have several
+// files (univ = students001 + students003): its windows are theirs together.
+// With "tune" (e.g. {"q": [...], "r": [...]}), every filter runs over the
+// grid of those keys, and the parameters scored on a scene are the grid
+// point with the lowest mean ADE over the averaged scenes of the other
+// groups (leave one scene out: the test scene is never tuned on).
+// Summary: per scene and method ADE/FDE, the chosen parameters, the average
+// over the averaged scenes, and paired Wilcoxon tests of every filter
+// against the baseline on the per-window ADE (Holm over every test).
 #pragma once
 
 #include <cstdint>
@@ -24,9 +32,12 @@
 namespace foresight::experiments {
 
 struct PedestrianScene {
-  std::string label, file;  // file resolved against the experiment file's folder
-  double dt = 0.4;          // seconds per row step
+  std::string label;
+  std::vector<std::string> files;  // resolved against the experiment file's folder
+  double dt = 0.4;                 // seconds per row step
   int frame_step = 10;
+  std::string group;               // leave-one-out unit (default: the label)
+  bool average = true;             // counted in the scene average
 };
 
 struct PedestrianSpec {
@@ -36,6 +47,11 @@ struct PedestrianSpec {
   std::vector<PedestrianScene> scenes;
   std::vector<std::string> filters;  // labels; the baseline is not among them
   std::vector<json> estimators;      // resolved, cv and position unless given
+  // Leave-one-scene-out tuning (the "tune" object: key -> list of values):
+  // per filter and scene group G, the grid point with the lowest mean ADE
+  // over the averaged scenes outside G is the one scored on G's scenes.
+  std::vector<std::string> tune_keys;
+  std::vector<std::vector<json>> grid;  // per filter: resolved estimators, one per grid point
   json source;
 };
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
 
@@ -17,6 +18,7 @@
 #include "estimators/filter.hpp"
 #include "estimators/models.hpp"
 #include "experiments/results/recorder.hpp"
+#include "experiments/analysis/statistics.hpp"
 #include "experiments/analysis/summary.hpp"
 #include "worlds/axis_bounce.hpp"
 
@@ -34,6 +36,9 @@ ParamSpecs study_params() {
       param::integer("steps", 100, 2, 1e6, "measurements per run"),
       param::integer("burn_in", 10, 0, 1e6, "first steps left out of the metrics"),
       param::integer("predict_every", 5, 1, 1e6, "k-step predictions every this many steps"),
+      param::integer("tune_runs", 20, 1, 1e6, "held-apart runs per q of a tuned scenario"),
+      param::choice("metric", "pred_rmse_10", {"pred_rmse_10", "rmse"},
+                    "the metric of the paired tests and of the winner per scenario"),
   };
 }
 
@@ -60,6 +65,7 @@ ParamSpecs scenario_params() {
       param::number("dt", 1.0, 1e-9, 1e6, "time per step"),
       param::number("divergence_error", 5.0, 0.0, 1e9,
                     "a run diverged when its mean position error over the last 10 steps exceeds this"),
+      param::boolean("tune", false, "every filter's q chosen on held-apart runs (the study's tune_q)"),
   };
 }
 
@@ -71,11 +77,12 @@ struct Truth {
   std::vector<Vec2> z;
 };
 
-Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run) {
+// Tuning runs draw from streams salted "tune ...": never the test runs' streams.
+Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, bool tuning) {
   Rng rng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(scenario),
-                                 static_cast<std::uint64_t>(run), "truth"));
+                                 static_cast<std::uint64_t>(run), tuning ? "tune truth" : "truth"));
   Rng zrng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(scenario),
-                                  static_cast<std::uint64_t>(run), "measurement"));
+                                  static_cast<std::uint64_t>(run), tuning ? "tune measurement" : "measurement"));
   boost::random::normal_distribution<double> n01(0.0, 1.0);
   boost::random::uniform_01<double> u01;
   const std::string motion = s.at("motion");
@@ -144,7 +151,8 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run) {
   return t;
 }
 
-estimators::FilterContext context(const TrackingSpec& spec, const json& s, int scenario, int run) {
+estimators::FilterContext context(const TrackingSpec& spec, const json& s, int scenario, int run,
+                                   bool tuning = false) {
   estimators::FilterContext c;
   if (s.at("motion") == "bounce") {
     c.max_x = s.at("width").get<double>() - 1;
@@ -152,7 +160,7 @@ estimators::FilterContext context(const TrackingSpec& spec, const json& s, int s
   }
   c.r = s.at("r");
   c.seed = derive_seed(spec.seed, static_cast<std::uint64_t>(scenario), static_cast<std::uint64_t>(run),
-                       "filter");
+                       tuning ? "tune filter" : "filter");
   return c;
 }
 
@@ -201,6 +209,22 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
   const json scenarios = top["scenarios"], filters = top["filters"];
   top.erase("scenarios");
   top.erase("filters");
+  if (top.contains("tune_q")) {
+    const json& g = top["tune_q"];
+    if (!g.is_array() || g.empty()) input_error(root.child("tune_q"), "expected a non-empty list of q values");
+    for (size_t i = 0; i < g.size(); ++i) {
+      if (!g[i].is_number() || !(g[i].get<double>() >= 0.0))
+        input_error(root.child("tune_q").child(i), "a q is a number >= 0");
+      spec.tune_q.push_back(g[i].get<double>());
+    }
+    top.erase("tune_q");
+  }
+  json references = json::array();
+  if (top.contains("references")) {
+    references = top["references"];
+    if (!references.is_array()) input_error(root.child("references"), "expected a list of filter labels");
+    top.erase("references");
+  }
   const json t = resolve_params(study_params(), top, root, plugins.lookup());
   spec.name = t["name"];
   spec.description = t["description"];
@@ -209,11 +233,20 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
   spec.steps = t["steps"];
   spec.burn_in = t["burn_in"];
   spec.predict_every = t["predict_every"];
+  spec.tune_runs = t["tune_runs"];
+  spec.metric = t["metric"];
   if (spec.burn_in + 10 >= spec.steps)
     input_error(root.child("burn_in"), "burn_in must leave more than 10 steps for the metrics");
 
   // Filters: each must resolve on its own (typos are errors, not "n/a").
   const std::vector<json> given = filter_list(filters, root.child("filters"), plugins, spec.filters);
+  for (size_t i = 0; i < references.size(); ++i) {
+    const json& r = references[i];
+    if (!r.is_string() || std::find(spec.filters.begin(), spec.filters.end(), r.get<std::string>()) ==
+                              spec.filters.end())
+      input_error(root.child("references").child(i), "not the label of one of the filters");
+    spec.references.push_back(r);
+  }
 
   for (size_t i = 0; i < scenarios.size(); ++i) {
     const Location at = root.child("scenarios").child(i);
@@ -234,6 +267,11 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
     sc.label = sc.truth["label"].get<std::string>();
     if (sc.label.empty()) sc.label = "scenario " + std::to_string(i);
     sc.filter = models;
+    sc.tune = sc.truth["tune"];
+    if (sc.tune && spec.tune_q.empty())
+      input_error(at.child("tune"), "a tuned scenario needs the study's \"tune_q\" grid");
+    if (sc.tune && models.contains("q"))
+      input_error(at.child("filter").child("q"), "a tuned scenario chooses q; give none");
     if (sc.truth["speed_min"].get<double>() > sc.truth["speed_max"].get<double>())
       input_error(at.child("speed_min"), "speed_min is larger than speed_max");
     if (sc.truth["turn_min"].get<double>() > sc.truth["turn_max"].get<double>())
@@ -260,23 +298,25 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
         sc.not_applicable.push_back(err.what());
       }
     }
+    sc.tuning.assign(given.size(), nullptr);
     spec.scenarios.push_back(std::move(sc));
   }
   return spec;
 }
 
-TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int run) {
+namespace {
+TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const json& e, int run,
+                     bool tuning) {
   const TrackingScenario& sc = spec.scenarios[size_t(scenario)];
-  const json& e = sc.estimators[size_t(filter)];
   TrackingRun out;
   out.scenario = scenario;
   out.filter = filter;
   out.run = run;
-  const Truth truth = simulate(spec, sc.truth, scenario, run);
+  const Truth truth = simulate(spec, sc.truth, scenario, run, tuning);
   const double dt = sc.truth["dt"];
   const std::string type = e["type"];
   const Params params(e);
-  const estimators::FilterContext ctx = context(spec, sc.truth, scenario, run);
+  const estimators::FilterContext ctx = context(spec, sc.truth, scenario, run, tuning);
   const int T = spec.steps;
 
   // Pass 1: only the filter, timed.
@@ -298,6 +338,7 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
   const boost::math::chi_squared chi(4);
   const double lo = boost::math::quantile(chi, 0.025), hi = boost::math::quantile(chi, 0.975);
   double se = 0, nees = 0, in_band = 0, tail = 0;
+  bool broken = false;
   long n = 0, tail_n = 0;
   double sp[3] = {0, 0, 0};
   long np[3] = {0, 0, 0};
@@ -311,6 +352,7 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
     const auto est = f->estimate();
     if (!est.x.allFinite() || !est.P.allFinite()) {
       out.diverged = true;
+      broken = true;
       break;
     }
     const estimators::Vec4 d = est.x.head<4>() - truth.x[size_t(k)];
@@ -345,9 +387,76 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
   out.pred10 = np[2] ? std::sqrt(sp[2] / np[2]) : nan;
   if (!out.diverged && tail_n > 0 && tail / tail_n > sc.truth["divergence_error"].get<double>())
     out.diverged = true;
-  if (out.diverged) out.rmse = out.nees = out.pred1 = out.pred5 = out.pred10 = out.nees_in_band = nan;
+  // A diverged run keeps its errors (reported apart); a broken one has none.
+  if (broken) out.rmse = out.nees = out.pred1 = out.pred5 = out.pred10 = out.nees_in_band = nan;
   return out;
 }
+
+// Median with NaN (a broken run) as +inf; NaN when there is no value.
+double median_inf(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  for (double& x : v)
+    if (std::isnan(x)) x = std::numeric_limits<double>::infinity();
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+}  // namespace
+
+TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int run) {
+  return run_with(spec, scenario, filter, spec.scenarios[size_t(scenario)].estimators[size_t(filter)], run,
+                  false);
+}
+
+void tune_tracking(TrackingSpec& spec, int jobs) {
+  struct Job {
+    int s, f, q;
+  };
+  std::vector<Job> cells;
+  for (size_t s = 0; s < spec.scenarios.size(); ++s) {
+    if (!spec.scenarios[s].tune) continue;
+    for (size_t f = 0; f < spec.filters.size(); ++f)
+      if (!spec.scenarios[s].estimators[f].is_null())
+        for (size_t q = 0; q < spec.tune_q.size(); ++q) cells.push_back({int(s), int(f), int(q)});
+  }
+  if (cells.empty()) return;
+  const long long per = spec.tune_runs, total = static_cast<long long>(cells.size()) * per;
+  std::vector<double> nees(static_cast<size_t>(total));
+  parallel_for(total, jobs, [&](long long i) {
+    const Job& j = cells[size_t(i / per)];
+    json e = spec.scenarios[size_t(j.s)].estimators[size_t(j.f)];
+    e["q"] = spec.tune_q[size_t(j.q)];
+    nees[size_t(i)] = run_with(spec, j.s, j.f, e, static_cast<int>(i % per), true).nees;
+  }, nullptr);
+  struct Best {
+    double score = std::numeric_limits<double>::infinity();
+    double q = 0;
+    json grid = json::array();
+  };
+  std::map<std::pair<int, int>, Best> best;  // (scenario, filter)
+  for (size_t c = 0; c < cells.size(); ++c) {
+    const Job& j = cells[c];
+    const double q = spec.tune_q[size_t(j.q)];
+    const double m = median_inf(std::vector<double>(nees.begin() + long(c) * per, nees.begin() + long(c + 1) * per));
+    const double score =
+        std::isfinite(m) && m > 0 ? std::fabs(std::log(m / 4.0)) : std::numeric_limits<double>::infinity();
+    auto [it, fresh] = best.try_emplace({j.s, j.f});
+    Best& b = it->second;
+    if (fresh) b.q = q;  // every score infinite: the first q of the grid
+    b.grid.push_back({{"q", q}, {"nees_median", number_or_null(m)}});
+    if (score < b.score) {  // strictly: ties go to the earlier q of the grid
+      b.score = score;
+      b.q = q;
+    }
+  }
+  for (auto& [key, b] : best) {
+    auto& sc = spec.scenarios[size_t(key.first)];
+    sc.estimators[size_t(key.second)]["q"] = b.q;
+    sc.tuning[size_t(key.second)] = {{"q", b.q}, {"grid", b.grid},
+                                     {"rule", "median NEES of (p, v) over held-apart runs closest to 4 in |log(NEES / 4)|"}};
+  }
+}
+
 
 std::vector<TrackingRun> run_tracking_study(const TrackingSpec& spec, int jobs,
                                             const std::string& db, const std::string& command,
@@ -389,6 +498,79 @@ std::vector<TrackingRun> run_tracking_study(const TrackingSpec& spec, int jobs,
   return runs;
 }
 
+namespace {
+// Paired tests per scenario on spec.metric (per-run values; a broken run's is
+// +inf, ranked worst): the winner (lowest median) against every other
+// filter, and every ukf against each reference. Holm over every test.
+json tracking_comparisons(const TrackingSpec& spec, const std::vector<TrackingRun>& runs) {
+  const bool p10 = spec.metric == "pred_rmse_10";
+  std::map<std::pair<int, int>, std::vector<double>> v;  // (scenario, filter) -> value per run
+  for (const auto& r : runs) {
+    auto& x = v[{r.scenario, r.filter}];
+    if (x.empty()) x.assign(size_t(spec.trials), std::nan(""));
+    const double m = p10 ? r.pred10 : r.rmse;
+    x[size_t(r.run)] = std::isnan(m) ? 1e300 : m;
+  }
+  struct Test {
+    int s, a, b;
+    std::string role;
+  };
+  std::vector<Test> tests;
+  json winners = json::array();
+  for (size_t s = 0; s < spec.scenarios.size(); ++s) {
+    int win = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t f = 0; f < spec.filters.size(); ++f) {
+      auto it = v.find({int(s), int(f)});
+      if (it == v.end()) continue;
+      const double m = median_inf(it->second);
+      if (m < best) {
+        best = m;
+        win = int(f);
+      }
+    }
+    if (win < 0) continue;
+    for (size_t f = 0; f < spec.filters.size(); ++f)
+      if (int(f) != win && v.count({int(s), int(f)})) tests.push_back({int(s), win, int(f), "winner"});
+    for (size_t f = 0; f < spec.filters.size(); ++f) {
+      const json& e = spec.scenarios[s].estimators[f];
+      if (e.is_null() || e["type"] != "ukf") continue;
+      for (const auto& ref : spec.references) {
+        const int b = int(std::find(spec.filters.begin(), spec.filters.end(), ref) - spec.filters.begin());
+        if (b != int(f) && v.count({int(s), b})) tests.push_back({int(s), int(f), b, "ukf vs reference"});
+      }
+    }
+    winners.push_back({{"scenario", spec.scenarios[s].label}, {"winner", spec.filters[size_t(win)]},
+                       {"median", number_or_null(best)}});
+  }
+  std::vector<Wilcoxon> w;
+  std::vector<double> ps;
+  for (const auto& t : tests) {
+    const auto& a = v[{t.s, t.a}];
+    const auto& b = v[{t.s, t.b}];
+    std::vector<double> d;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (std::isnan(a[i]) || std::isnan(b[i])) continue;
+      d.push_back(a[i] >= 1e300 && b[i] >= 1e300 ? 0.0 : a[i] - b[i]);
+    }
+    w.push_back(wilcoxon_signed_rank(d));
+    ps.push_back(w.back().p);
+  }
+  const std::vector<double> adj = holm(ps);
+  json out = json::array();
+  for (size_t i = 0; i < tests.size(); ++i) {
+    const auto& t = tests[i];
+    out.push_back({{"scenario", spec.scenarios[size_t(t.s)].label}, {"role", t.role},
+                   {"a", spec.filters[size_t(t.a)]}, {"b", spec.filters[size_t(t.b)]},
+                   {"metric", spec.metric}, {"pairs", w[i].n},
+                   {"median_diff", number_or_null(w[i].median_diff)},
+                   {"rank_biserial", number_or_null(w[i].rank_biserial)},
+                   {"p", number_or_null(w[i].p)}, {"p_holm", number_or_null(adj[i])}});
+  }
+  return {{"metric", spec.metric}, {"winners", winners}, {"tests", out}};
+}
+}  // namespace
+
 json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>& runs) {
   json groups = json::array();
   std::map<std::pair<int, int>, std::vector<const TrackingRun*>> by;
@@ -403,11 +585,19 @@ json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>
         continue;
       }
       g["estimator"] = spec.scenarios[s].estimators[f];
-      Moments rmse, p1, p5, p10, nees, band, faults;
+      if (!spec.scenarios[s].tuning[f].is_null()) g["tuning"] = spec.scenarios[s].tuning[f];
+      Moments rmse, p1, p5, p10, nees, band, faults, rmse_c, rmse_d, p10_c, p10_d;
       std::vector<float> us;
-      long long diverged = 0;
+      std::vector<double> v_rmse, v_p10, v_nees;
+      long long diverged = 0, broken = 0;
       const auto& rs = by[{int(s), int(f)}];
       for (const TrackingRun* r : rs) {
+        v_rmse.push_back(r->rmse);
+        v_p10.push_back(r->pred10);
+        v_nees.push_back(r->nees);
+        broken += r->diverged && std::isnan(r->rmse);
+        (r->diverged ? rmse_d : rmse_c).add(r->rmse);
+        (r->diverged ? p10_d : p10_c).add(r->pred10);
         rmse.add(r->rmse);
         p1.add(r->pred1);
         p5.add(r->pred5);
@@ -429,14 +619,22 @@ json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>
       g["nees_mean"] = number_or_null(nees.mean());
       g["nees_in_band_mean"] = number_or_null(band.mean());
       g["step_us_median"] = number_or_null(median(us));
+      g["rmse_median"] = number_or_null(median_inf(v_rmse));
+      g["pred_rmse_10_median"] = number_or_null(median_inf(v_p10));
+      g["nees_median"] = number_or_null(median_inf(v_nees));
+      g["rmse_mean_converged"] = number_or_null(rmse_c.mean());
+      g["rmse_mean_diverged"] = number_or_null(rmse_d.mean());
+      g["pred_rmse_10_mean_converged"] = number_or_null(p10_c.mean());
+      g["pred_rmse_10_mean_diverged"] = number_or_null(p10_d.mean());
       g["diverged"] = diverged;
+      g["broken"] = broken;
       g["diverged_rate_ci95"] = {wilson95(diverged, n).first, wilson95(diverged, n).second};
       g["faults_mean"] = number_or_null(faults.mean());
       groups.push_back(g);
     }
   return {{"experiment", spec.name}, {"kind", "tracking"}, {"seed", spec.seed},
           {"version", version_string()}, {"trials", spec.trials}, {"steps", spec.steps},
-          {"groups", groups}};
+          {"groups", groups}, {"comparisons", tracking_comparisons(spec, runs)}};
 }
 
 namespace {
@@ -457,24 +655,64 @@ std::string tracking_markdown(const TrackingSpec& spec, const json& summary) {
   if (!spec.description.empty()) md += spec.description + "\n\n";
   md += std::to_string(spec.trials) + " runs of " + std::to_string(spec.steps) +
         " steps per scenario and filter; metrics after " + std::to_string(spec.burn_in) +
-        " steps. RMSE ± 95 % half-width over runs; NEES of (p, v), 4 dof (consistent: 4, "
-        "95 % inside the band); µs: median time per predict + update.\n";
+        " steps. Every run counts: RMSE ± 95 % half-width and pred 10 are means over the runs "
+        "whose estimate stayed finite, diverged ones included (their own mean in \"div. pred 10\"); "
+        "medians over every run (a broken run, non-finite, as +inf); NEES of (p, v), 4 dof "
+        "(consistent: 4, 95 % inside the band), mean and median; q: the filter's process noise "
+        "(tuned: chosen on held-apart runs, median NEES closest to 4); µs: median time per "
+        "predict + update.\n";
   for (size_t s = 0; s < spec.scenarios.size(); ++s) {
     md += "\n### " + spec.scenarios[s].label + "\n\n";
-    md += "| filter | runs | RMSE | pred 1 | pred 5 | pred 10 | NEES | in band | µs/step | diverged |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| filter | q | runs | RMSE | med. RMSE | pred 1 | pred 5 | pred 10 | med. pred 10 | div. pred 10 | "
+          "NEES | med. NEES | in band | µs/step | diverged |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& g : summary["groups"]) {
       if (g["config"]["label"] != spec.scenarios[s].label) continue;
       if (g.contains("not_applicable")) {
-        md += "| " + g["method"].get<std::string>() + " | – | n/a | | | | | | | |\n";
+        md += "| " + g["method"].get<std::string>() + " | | – | n/a | | | | | | | | | | | |\n";
         continue;
       }
-      md += "| " + g["method"].get<std::string>() + " | " + std::to_string(g["trials"].get<long long>()) +
-            " | " + fixed(num(g, "rmse_mean"), 3) + " ± " + fixed(num(g, "rmse_ci95_half"), 3) + " | " +
+      const json& e = g["estimator"];
+      std::string q;
+      if (e.contains("q") && e["q"].is_number()) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%g", e["q"].get<double>());
+        q = b;
+      }
+      if (g.contains("tuning")) q += " (tuned)";
+      md += "| " + g["method"].get<std::string>() + " | " + q + " | " +
+            std::to_string(g["trials"].get<long long>()) + " | " + fixed(num(g, "rmse_mean"), 3) + " ± " +
+            fixed(num(g, "rmse_ci95_half"), 3) + " | " + fixed(num(g, "rmse_median"), 3) + " | " +
             fixed(num(g, "pred_rmse_1_mean"), 3) + " | " + fixed(num(g, "pred_rmse_5_mean"), 3) + " | " +
-            fixed(num(g, "pred_rmse_10_mean"), 3) + " | " + nees_text(num(g, "nees_mean")) + " | " +
-            fixed(100 * num(g, "nees_in_band_mean"), 0) + " % | " + fixed(num(g, "step_us_median"), 2) +
-            " | " + std::to_string(g["diverged"].get<long long>()) + " |\n";
+            fixed(num(g, "pred_rmse_10_mean"), 3) + " | " + fixed(num(g, "pred_rmse_10_median"), 3) + " | " +
+            fixed(num(g, "pred_rmse_10_mean_diverged"), 2) + " | " + nees_text(num(g, "nees_mean")) + " | " +
+            nees_text(num(g, "nees_median")) + " | " + fixed(100 * num(g, "nees_in_band_mean"), 0) + " % | " +
+            fixed(num(g, "step_us_median"), 2) + " | " + std::to_string(g["diverged"].get<long long>()) +
+            " |\n";
+    }
+  }
+  if (summary.contains("comparisons")) {
+    const json& c = summary["comparisons"];
+    md += "\n### Paired tests (" + c["metric"].get<std::string>() +
+          ", Wilcoxon signed-rank over runs, Holm over every test of the study)\n\n";
+    md += "| scenario | role | a | b | pairs | median a - b | rank-biserial | p | p (Holm) |\n";
+    md += "|---|---|---|---|---|---|---|---|---|\n";
+    auto p_text = [](const json& p) {
+      if (!p.is_number()) return std::string("–");
+      const double v = p.get<double>();
+      if (v < 1e-4) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.1e", v);
+        return std::string(b);
+      }
+      return fixed(v, 4);
+    };
+    for (const auto& t : c["tests"]) {
+      auto n = [&](const char* k) { return t[k].is_number() ? t[k].get<double>() : std::nan(""); };
+      md += "| " + t["scenario"].get<std::string>() + " | " + t["role"].get<std::string>() + " | " +
+            t["a"].get<std::string>() + " | " + t["b"].get<std::string>() + " | " +
+            std::to_string(t["pairs"].get<long long>()) + " | " + fixed(n("median_diff"), 3) + " | " +
+            fixed(n("rank_biserial"), 2) + " | " + p_text(t["p"]) + " | " + p_text(t["p_holm"]) + " |\n";
     }
   }
   return md;

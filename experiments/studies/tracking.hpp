@@ -40,6 +40,8 @@ struct TrackingScenario {
   json filter;     // model keys given to every filter
   std::vector<json> estimators;  // per filter: resolved estimator, or null when not applicable
   std::vector<std::string> not_applicable;  // per filter: the reason, or ""
+  bool tune = false;          // every filter's q chosen on held-apart runs (tune_q, tune_runs)
+  std::vector<json> tuning;   // per filter after tune_tracking: {"q", "grid": [{"q", "nees_median"}]}
 };
 
 struct TrackingSpec {
@@ -51,6 +53,10 @@ struct TrackingSpec {
   int predict_every = 5;
   std::vector<TrackingScenario> scenarios;
   std::vector<std::string> filters;  // labels
+  std::vector<double> tune_q;        // the q grid of tuned scenarios
+  int tune_runs = 20;                // held-apart runs per q
+  std::string metric = "pred_rmse_10";  // the paired tests' metric: pred_rmse_10 or rmse
+  std::vector<std::string> references;  // labels every ukf is compared with (paired tests)
   json source;
 };
 
@@ -70,13 +76,27 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
 /// Runs one filter on one run of one scenario.
 TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int run);
 
+/// The tuning rule of scenarios with "tune": for every filter, the q of
+/// `tune_q` whose median NEES of (p, v) over `tune_runs` held-apart runs
+/// (truth, measurement and filter streams salted "tune", never the test
+/// runs') is closest to the dimension 4 in |log(NEES / 4)| (a broken run's
+/// NEES counts as infinite; ties go to the smaller q). Writes the chosen q
+/// into the scenario's estimators and the grid into `tuning`.
+void tune_tracking(TrackingSpec& spec, int jobs);
+
 /// Every (scenario, filter, run) on `jobs` threads, ordered. Rows go to
 /// `db` (a results database, created) as they finish when it is non-empty.
 std::vector<TrackingRun> run_tracking_study(const TrackingSpec& spec, int jobs,
                                             const std::string& db, const std::string& command,
                                             const ProgressFn& progress);
 
-/// summary.json for a study: experiment, kind, seed, version, groups.
+/// summary.json for a study: experiment, kind, seed, version, groups (per
+/// scenario and filter: means over every run whose error is finite, medians
+/// over every run (a broken run, whose estimate went non-finite, counts as
+/// +inf), and the means of the diverged and the other runs apart), and
+/// comparisons: per scenario, the filter with the lowest median `metric` and
+/// paired Wilcoxon signed-rank tests of it against every other filter, and of
+/// every ukf against each of `references` (Holm-adjusted over the study's tests).
 json summarize_tracking(const TrackingSpec& spec, const std::vector<TrackingRun>& runs);
 /// summary.md: one table per scenario, and RMSE and NEES across scenarios.
 std::string tracking_markdown(const TrackingSpec& spec, const json& summary);

@@ -61,7 +61,13 @@ const std::vector<BadCase> kCases = {
     {"kf_nonlinear", "run BAD/kf_nonlinear.json",
      "kf_nonlinear.json: /methods/0/estimator/motion: the kf needs a linear motion model (cv or rw), not cv_bounce"},
     {"range_bearing_in_trial", "run BAD/range_bearing_in_trial.json",
-     "range_bearing_in_trial.json: /methods/0/estimator/measurement: trial sensors measure positions"},
+     "range_bearing_in_trial.json: /methods/0/estimator/measurement: the sensor measures positions; "
+     "this estimator expects range and bearing"},
+    {"position_filter_range_bearing_sensor", "run BAD/position_filter_range_bearing_sensor.json",
+     "position_filter_range_bearing_sensor.json: /methods/0/estimator/measurement: the range_bearing "
+     "sensor measures range and bearing; this estimator expects positions"},
+    {"replay_start_outside", "run BAD/replay_start_outside.json",
+     "biwi_hotel.txt: start (cell [209, 23]) is outside the 21x35 scene grid"},
     {"dstar_lite_timed", "run BAD/dstar_lite_timed.json",
      "dstar_lite_timed.json: /methods/0/planner: planner 'dstar_lite' cannot use the timed risk model 'timed'"},
     {"sipp_untimed", "run BAD/sipp_untimed.json",
