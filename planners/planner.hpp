@@ -51,6 +51,9 @@ struct PlanResult {
   std::vector<PathStep> path;  // path[0] is the start at t0; empty unless found
   double cost = 0.0;           // path length (1 straight, sqrt 2 diagonal), plus
                                // wait_cost per tick waited for planners that wait
+                               // (and the risk cost over a risk_cost map)
+  double risk = 0.0;           // risk_bounded: the path's collision-risk bound
+                               // (planners/risk_bounded.hpp); 0 for the others
   PlanStats stats;
 };
 
@@ -73,6 +76,7 @@ inline std::optional<PlanStatus> screen_request(const PlanRequest& req, const Gr
                                                 PlanResult& out) {
   out.path.clear();
   out.cost = 0.0;
+  out.risk = 0.0;
   out.stats = {};
   if (!grid.in_bounds(req.start) || grid.blocked(req.start)) return PlanStatus::invalid_start;
   if (!grid.in_bounds(req.goal) || grid.blocked(req.goal)) return PlanStatus::invalid_goal;
@@ -91,6 +95,10 @@ class Planner {
   virtual void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
                      PlanResult& out) = 0;
   virtual void clear() {}
+  /// Does now the work that depends only on the map (JPS+'s jump tables), so
+  /// that it can be timed apart from the queries; solve() does it itself
+  /// when it was not done. Most planners have none.
+  virtual void prepare(const RiskMap& /*risk*/) {}
   /// Seeds a randomised planner (trial.cpp derives it from the trial's seed,
   /// stream "planner"); deterministic planners ignore it.
   virtual void seed(std::uint64_t /*s*/) {}
