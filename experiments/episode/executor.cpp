@@ -16,7 +16,9 @@ int Executor::step(Cell from, Cell to) {
   int hits = 0;
   const Vec2 rp(to.x, to.y);
   for (size_t i = 0; i < n; ++i) {
-    const Vec2& p = world_.obstacles()[i].p;
+    const auto& o = world_.obstacles()[i];
+    if (!o.present) continue;  // a recorded pedestrian not in the scene (worlds/replay.hpp)
+    const Vec2& p = o.p;
     const Cell d = cell_of(p);
     if (d == to || (d == from && before_[i] == to)) ++hits;
     clearance_ = std::min(clearance_, (p - rp).norm());

@@ -8,7 +8,8 @@ namespace foresight::experiments {
 void TrialMetrics::tracking(const Forecast& forecast, const worlds::World& world) {
   const int n = static_cast<int>(world.obstacles().size());
   for (int i = 0; i < n && i < forecast.count(); ++i) {
-    if (!forecast.valid(i)) continue;
+    // A recorded pedestrian not in the scene (worlds/replay.hpp) has no error.
+    if (!forecast.valid(i) || !world.obstacles()[static_cast<size_t>(i)].present) continue;
     sq_err_ += (forecast.mean(0, i) - world.obstacles()[static_cast<size_t>(i)].p).squaredNorm();
     ++err_count_;
   }

@@ -28,9 +28,10 @@ void trace_tick(EpisodeTrace& trace, int tick, Cell robot, const worlds::World& 
     t.truth.push_back(static_cast<float>(o.p.y()));
   }
   for (const auto& m : z) {
+    const Vec2 p = measured_position(m);  // range and bearing drawn where they point
     t.measured.push_back(static_cast<float>(m.id));
-    t.measured.push_back(static_cast<float>(m.z.x()));
-    t.measured.push_back(static_cast<float>(m.z.y()));
+    t.measured.push_back(static_cast<float>(p.x()));
+    t.measured.push_back(static_cast<float>(p.y()));
   }
   for (int i = 0; i < forecast.count(); ++i) {
     if (!forecast.valid(i)) {

@@ -50,7 +50,7 @@ TrialResult run_trial(const Plugins& plugins, const ExperimentSpec& spec, int co
   const Grid& grid = world.grid();
   const int n = static_cast<int>(world.obstacles().size());
   estimator->reset({grid.width(), grid.height(), n, 1.0, sensor->noise_std(),
-                    derive_seed(spec.seed, ucfg, utrial, "estimator")});
+                    derive_seed(spec.seed, ucfg, utrial, "estimator"), sensor->model(grid)});
   const bool needs_truth = estimator->capabilities().needs_truth;
   const int horizon = risk->horizon();
   if (trace) trace_begin(*trace, world, horizon);
