@@ -76,6 +76,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -108,6 +109,7 @@ class RiskMap {
     return data_.data() + static_cast<size_t>(l) * static_cast<size_t>(size_);
   }
   void block(int index, int layer) {
+    revision_ = 0;
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
   }
   /// Marks the cells inside the gate of N(mean, cov) in layers
@@ -162,6 +164,17 @@ class RiskMap {
     if (cost_form_ == CostForm::linear) return lambda_ * (1.0 - static_cast<double>(f));
     return -lambda_ * std::log(std::max(static_cast<double>(f), 1e-6));
   }
+  /// A number that identifies the layers' contents: equal for two calls only
+  /// if no layer changed in between (reset() and block() renew it), and
+  /// never shared by two maps (a process-wide counter, assigned lazily).
+  /// Planners use it to keep what they derived from a layer (JPS's bit grids).
+  std::uint64_t revision() const {
+    if (revision_ == 0) {
+      static std::atomic<std::uint64_t> counter{0};
+      revision_ = ++counter;
+    }
+    return revision_;
+  }
 
  private:
   size_t at(int k, int index) const {
@@ -184,6 +197,7 @@ class RiskMap {
   std::vector<double> mix_;       // one mixture obstacle's mass over its box
   int mix_x0_ = 0, mix_y0_ = 0, mix_w_ = 0;  // that box's origin and width
   std::vector<double> ex_, ey_;   // per-axis edge CDFs / cell masses of one component
+  mutable std::uint64_t revision_ = 0;  // 0: not assigned since the last change
 };
 
 /// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).

@@ -51,6 +51,16 @@ ParamSpecs episode_params() {
                      "consecutive ticks without a path before a no_path failure"),
       param::integer("expansion_limit", 0, 0, 1e15, "planner expansions per call; 0 = none"),
       param::number("time_limit_ms", 0.0, 0.0, 1e9, "planner wall-clock per call; 0 = none"),
+      param::choice("on_no_path", "least_risk", {"stay", "least_risk", "retreat"},
+                    "a tick without a plan: stay (the robot freezes: the paper's reading), least_risk "
+                    "(the wait or move least likely occupied at the next tick, never a static cell) or "
+                    "retreat (back along its trail to the latest cell predicted free, else least_risk)"),
+      param::choice("on_collision", "fail", {"fail", "continue"},
+                    "fail: a collision ends the trial; continue: collisions are counted (`collisions`) "
+                    "and the trial fails only by no_path or timeout"),
+      param::integer("warmup_ticks", 0, 0, 1e6,
+                     "ticks the robot first spends observing (no planning, moving only as on_no_path "
+                     "says), counted in its ticks"),
   };
 }
 
@@ -522,6 +532,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
       cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
       cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
+      cfg.episode.on_no_path = ep["on_no_path"].get<std::string>();
+      cfg.episode.continue_after_collision = ep["on_collision"].get<std::string>() == "continue";
+      cfg.episode.warmup_ticks = ep["warmup_ticks"].get<int>();
       if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
         cfg.episode.max_ticks =
             4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());
@@ -708,12 +721,14 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
   for (const auto& cfg : spec.configs) {
     const std::string in_cfg = spec.configs.size() > 1 ? " (configuration '" + cfg.label + "')" : "";
     long long cells = 0, obstacles = 0;
+    MeasurementKind sensor_kind = MeasurementKind::position;
     try {
       auto gen = plugins.worlds.make(cfg.world);
       Rng rng = make_rng(derive_seed(spec.seed, cfg.world_key, 0, "world"));
       const auto world = gen->generate(rng);
       cells = world.grid().size();
       obstacles = static_cast<long long>(world.obstacles().size());
+      sensor_kind = plugins.sensors.make(cfg.sensor)->model(world.grid()).kind;
     } catch (const InputError& e) {
       input_error(root.child("world"), e.what() + in_cfg);
     }
@@ -741,10 +756,16 @@ void check_runnable(const ExperimentSpec& spec, const Plugins& plugins) {
             !why.empty())
           input_error(at.child("estimator").child("particles"), why + in_cfg);
       auto estimator = plugins.estimators.make(ms.estimator);
-      if (!estimator->capabilities().position_measurements)
+      const auto caps = estimator->capabilities();
+      const bool rb_sensor = sensor_kind == MeasurementKind::range_bearing;
+      if (!rb_sensor && !caps.position_measurements)
         input_error(at.child("estimator").child("measurement"),
-                    "trial sensors measure positions; this estimator expects other measurements" +
-                        in_cfg);
+                    "the sensor measures positions; this estimator expects range and bearing "
+                    "(the range_bearing sensor)" + in_cfg);
+      if (rb_sensor && !caps.range_bearing_measurements)
+        input_error(at.child("estimator").child("measurement"),
+                    "the range_bearing sensor measures range and bearing; this estimator expects "
+                    "positions (\"measurement\": \"range_bearing\")" + in_cfg);
       (void)plugins.policies.make(ms.replan);
       if (risk->timed() && !planner->capabilities().timed)
         input_error(at.child("planner"), "planner '" + ms.planner["type"].get<std::string>() +

@@ -16,6 +16,7 @@
 #include "experiments/results/recorder.hpp"
 #include "experiments/report/report.hpp"
 #include "experiments/episode/trial.hpp"
+#include "experiments/report/charts.hpp"
 #include "png_colours.hpp"
 
 using namespace foresight;
@@ -108,15 +109,16 @@ TEST(PlotGeometry, ChiSquareQuantiles) {
   EXPECT_NEAR(chi2_quantile(0.025, 4), 0.4844185570879305, 1e-9);
 }
 
-TEST(PlotGeometry, BarChartDrawsOneBarAndOneWhiskerPerValue) {
+TEST(PlotGeometry, DotChartDrawsOnePointPerFiniteValue) {
   const std::vector<Series> s = {{"A", {1, 2}, {0.5, 1.5}, {1.5, 2.5}}, {"B", {3, std::nan("")}, {2, 0}, {4, 0}}};
-  const std::string svg = bar_chart("t", "y", {"c0", "c1"}, s);
-  size_t bars = 0, at = 0;
-  while ((at = svg.find("<g><title>", at)) != std::string::npos) ++bars, ++at;
-  EXPECT_EQ(bars, 3u + 2u);  // three finite bars, two category labels
-  EXPECT_THAT(svg, HasSubstr("A · c0: 1"));
-  EXPECT_THAT(svg, HasSubstr("B · c0: 3"));
-  EXPECT_THAT(svg, Not(HasSubstr("B · c1")));
+  const std::string svg = svg_drawing({520, 300}, [&](Canvas& c, FigureSize size) {
+    dot_chart(c, size, {"t", "configuration", "y"}, {"c0", "c1"}, s);
+  });
+  size_t circles = 0, at = 0;
+  while ((at = svg.find("<circle", at)) != std::string::npos) ++circles, ++at;
+  EXPECT_EQ(circles, 3u + 2u);  // three finite values, two legend marks
+  EXPECT_THAT(svg, HasSubstr(">c0<"));
+  EXPECT_THAT(svg, HasSubstr(">B<"));
 }
 
 TEST(Episodes, CompressionRoundTrips) {
@@ -226,9 +228,9 @@ TEST(Report, IsOneSelfContainedPageWithChartsAndEpisodes) {
   const std::string html = slurp(out / "report.html");
   EXPECT_THAT(html, HasSubstr("<svg"));
   EXPECT_THAT(html, HasSubstr("Failure rate, %"));
-  EXPECT_THAT(html, HasSubstr("Against /world/dynamic_obstacles/count"));
+  EXPECT_THAT(html, HasSubstr("Against dynamic obstacles count"));  // the pointer made readable
   EXPECT_THAT(html, HasSubstr("id=\"episodes\""));
-  EXPECT_THAT(html, HasSubstr("<h4>count=2</h4>"));  // summary.md's tables
+  EXPECT_THAT(html, HasSubstr("<h3>count=2</h3>"));  // summary.md through cmark-gfm
   // Nothing fetched: no external script, style, image or link.
   EXPECT_THAT(html, Not(HasSubstr("<script src")));
   EXPECT_THAT(html, Not(HasSubstr("<link")));
@@ -266,7 +268,9 @@ TEST(Report, TrackingStudyShowsRmseNeesAndTime) {
   const std::string html = slurp(dir / "out" / "report.html");
   EXPECT_THAT(html, HasSubstr("linear: RMSE against horizon"));
   EXPECT_THAT(html, HasSubstr("NEES by scenario"));
-  EXPECT_THAT(html, HasSubstr("[0.484, 11.14]"));
+  EXPECT_THAT(html, HasSubstr("95 % chi-square band"));
+  EXPECT_THAT(html, HasSubstr("fig-tracking-error-linear"));  // error and NEES against time
+  EXPECT_THAT(html, HasSubstr("fig-tracking-nees-linear"));
   EXPECT_THAT(html, HasSubstr("Time per update"));
 }
 
