@@ -20,6 +20,11 @@ add_subdirectory(estimators)
 add_subdirectory(planners)
 add_subdirectory(experiments)
 add_subdirectory(fuzz)
+# The Slurm cluster test runs in the main tree only (it tests the program's
+# shards and merge under a scheduler, not memory safety).
+if(NOT FORESIGHT_SANITIZE)
+  add_subdirectory(slurm)
+endif()
 if(FORESIGHT_BENCHMARKS)
   add_subdirectory(bench)
 endif()
