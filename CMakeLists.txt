@@ -17,6 +17,7 @@ else()
 endif()
 option(FORESIGHT_TESTS "Build the tests" ${FORESIGHT_TOP_LEVEL})
 option(FORESIGHT_BENCHMARKS "Build the Google Benchmarks" ${FORESIGHT_TOP_LEVEL})
+option(FORESIGHT_PYTHON "Build the Python module when pybind11 is found (docs/python.md)" ON)
 option(FORESIGHT_WERROR "Treat warnings as errors (CI)" OFF)
 # docs/reliability.md: AddressSanitizer + UndefinedBehaviorSanitizer on every
 # target; FORESIGHT_FUZZ (clang) adds libFuzzer coverage to them and links the
@@ -51,11 +52,35 @@ target_compile_options(foresight_warnings INTERFACE -Wall -Wextra -Wpedantic
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                        $<$<BOOL:${FORESIGHT_WERROR}>:-Werror>)
 
+# The Python module (python/, docs/python.md): pybind11-dev and python3-dev,
+# which experiments/setup.sh installs. Found before the libraries: they are
+# then built as position-independent code, to be linked into the module. Not
+# in the sanitizer tree: an ASan module cannot load into a plain python3.
+set(FORESIGHT_BUILD_PYTHON OFF)
+if(FORESIGHT_PYTHON AND NOT FORESIGHT_SANITIZE)
+  # Debian's python3 (with python3-numpy and python3-pandas from apt) unless told otherwise.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(FORESIGHT_BUILD_PYTHON ON)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  else()
+    message(STATUS "foresight: pybind11 or the Python 3 headers not found, so the Python module "
+                   "is not built (apt-get install pybind11-dev python3-dev)")
+  endif()
+endif()
+
 add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(estimators)
 add_subdirectory(planners)
 add_subdirectory(experiments)
+if(FORESIGHT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(FORESIGHT_TESTS)
   enable_testing()
