@@ -35,6 +35,7 @@
 #include "experiments/cli/tools.hpp"
 #include "experiments/results/integrity.hpp"
 #include "experiments/cli/completion.hpp"
+#include "experiments/version.hpp"
 #include "experiments/cli/options.hpp"
 #include "experiments/report/figure.hpp"
 #include "experiments/report/figures.hpp"
@@ -71,6 +72,7 @@ const char* kUsage =
     "  plan --map FILE --start X,Y --goal X,Y [--planner NAME] [--set k=v]... [--json]\n"
     "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
     "  completion bash|zsh                 a shell completion script (docs/experiments.md)\n"
+    "  --version                           the version, as every results header records it\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 /// A message as one line: control characters from the input (a JSON key
@@ -948,6 +950,10 @@ int main(int argc, char** argv) {
     if (cmd == "scen") return cmd_scen(args, plugins);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
+      return 0;
+    }
+    if (cmd == "--version" || cmd == "version") {  // also recorded in every results header
+      std::cout << "foresight " << version_string() << "\n";
       return 0;
     }
     const std::vector<std::string> commands = {"run", "validate", "merge", "summary", "export", "replay", "report",

@@ -37,6 +37,14 @@ TEST(CliConventions, MisspeltOptionsAndCommandsNameTheNearest) {
   EXPECT_THAT(r.err, HasSubstr("unknown command 'valdate' (did you mean 'validate'?)"));
 }
 
+TEST(CliConventions, VersionIsTheOneResultsRecord) {
+  const auto dir = fresh_dir("conv-version");
+  const auto r = run_cli("--version", dir);
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.out, testing::MatchesRegex("foresight [0-9]+\\.[0-9]+\\.[0-9]+ \\(.*\\)\n"));
+  EXPECT_TRUE(r.err.empty());
+}
+
 TEST(CliConventions, HelpShowsPositionalArgumentsAsSuch) {
   const auto dir = fresh_dir("conv-help");
   for (const auto& [cmd, usage] : std::vector<std::pair<std::string, std::string>>{
