@@ -29,7 +29,7 @@ struct EstimatorSetup {
   double dt = 1.0;            // seconds per tick
   double measurement_std = 0.3;  // sensor position noise per axis, cells
   std::uint64_t seed = 1;        // the trial's estimator stream (particle filters)
-  SensorModel sensor;            // what the measurements are (kind, noise, station)
+  SensorModel sensor{};          // what the measurements are (kind, noise, station)
 };
 
 /// What a filter bank can do and needs.

@@ -9,6 +9,7 @@
 
 #include "experiments/episode/episode.hpp"
 #include "experiments/report/report.hpp"
+#include "experiments/results/episode_store.hpp"
 #include "fuzz.hpp"
 
 using namespace foresight;
