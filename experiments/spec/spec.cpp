@@ -610,17 +610,22 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     if (!more) break;
   }
   // A value of the file that every configuration overrides is still checked
-  // (type and range): the first configuration with that one value put back.
-  std::set<std::string> overridden;
-  for (const auto& a : axes)
+  // (type and range): the first configuration with the file's own values put
+  // back for every pointer of one axis at a time (a zip's pointers together,
+  // so that the file's own width goes back with its own obstacle count).
+  for (const auto& a : axes) {
+    std::set<std::string> overridden;
     for (const auto& asg : a.assignments)
       for (auto it = asg.begin(); it != asg.end(); ++it) overridden.insert(it.key());
-  for (const auto& ptr : overridden) {
-    const json::json_pointer p(ptr);
-    if (!base.contains(p)) continue;
     json probe = first_doc;
-    set_pointer(probe, ptr, base[p]);
-    (void)load_experiment(file, std::move(probe), Overrides{}, plugins);
+    bool any = false;
+    for (const auto& ptr : overridden) {
+      const json::json_pointer p(ptr);
+      if (!base.contains(p)) continue;
+      set_pointer(probe, ptr, base[p]);
+      any = true;
+    }
+    if (any) (void)load_experiment(file, std::move(probe), Overrides{}, plugins);
   }
   if (spec.name.empty()) {
     auto slash = file.find_last_of('/');

@@ -222,8 +222,8 @@ TEST(Ablations, EveryFileValidatesAndIsInTheBaseline) {
     const json doc = json::parse(slurp(f.path()));
     EXPECT_TRUE(in_baseline.count(doc["name"].get<std::string>())) << f.path();
   }
-  EXPECT_EQ(files, 10);
-  EXPECT_EQ(in_baseline.size(), 10u);
+  EXPECT_EQ(files, 11);
+  EXPECT_EQ(in_baseline.size(), 11u);
 }
 
 }  // namespace

@@ -296,10 +296,10 @@ TEST(Outputs, ExportRefusesFifoAndSymlinkTargetsUnlessForced) {
   r = run_cli("export " + q(out) + " --csv " + q(link) + " --force", dir);
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(fs::is_symlink(link));  // written through, not replaced
-  EXPECT_THAT(slurp(target), HasSubstr("config,trial,method"));
+  EXPECT_THAT(slurp(target), HasSubstr("config,config_label,"));
   r = run_cli("export " + q(out) + " --csv /dev/stdout --force", dir);
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("config,trial,method"));
+  EXPECT_THAT(r.out, HasSubstr("config,config_label,"));
 }
 
 TEST(Outputs, RunKilledEarlyLeavesADatabaseThatResumeAccepts) {

@@ -90,7 +90,9 @@ class Runner : public ::testing::Test {
   }
 
   TrialResult run(double at, double speed, const std::string& method, int length = 10) {
-    const std::string text = R"({"trials": 1, "sensor": {"noise_std": 0.0},
+    // These cases were written for a robot that stays put without a plan (the
+    // fallbacks have their own tests in episode_test.cpp).
+    const std::string text = R"({"trials": 1, "sensor": {"noise_std": 0.0}, "episode": {"on_no_path": "stay"},
       "world": {"type": "corridor", "length": )" + std::to_string(length) +
                              R"(, "dynamic_obstacles": {"type": "scripted", "at": )" + std::to_string(at) +
                              R"(, "speed": )" + std::to_string(speed) + R"(}},
