@@ -10,7 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "experiments/recorder.hpp"
 #include "experiments/summary.hpp"
 #include "experiments/tracking.hpp"
@@ -131,17 +131,27 @@ PedestrianSpec load_pedestrians(const std::string& file, const json& doc, const 
     spec.scenes.push_back(sc);
   }
   const std::vector<json> given = filter_list(filters, root.child("filters"), plugins, spec.filters);
+  spec.registry = &plugins.estimators;
   for (size_t f = 0; f < given.size(); ++f) {
     json e = given[f];
-    if (!e.contains("motion")) e["motion"] = "cv";
-    spec.estimators.push_back(
-        resolve_plugin("estimator", e, root.child("filters").child(f).child("estimator"), plugins.lookup()));
-    if (spec.estimators.back()["measurement"] != "position")
-      input_error(root.child("filters").child(f).child("estimator").child("measurement"),
-                  "pedestrian tracks are positions");
-    if (spec.estimators.back()["motion"] == "cv_bounce")
-      input_error(root.child("filters").child(f).child("estimator").child("motion"),
-                  "cv_bounce needs a grid's walls; pedestrians walk in the open");
+    const Location at = root.child("filters").child(f).child("estimator");
+    const PluginInfo& info = *plugins.estimators.find(e["type"].get<std::string>());
+    bool has_motion = false;
+    for (const auto& p : info.params) has_motion |= p.name == "motion";
+    if (!e.contains("motion") && has_motion) e["motion"] = "cv";
+    spec.estimators.push_back(resolve_plugin("estimator", e, at, plugins.lookup()));
+    if (spec.estimators.back().value("motion", "") == "cv_bounce")
+      input_error(at.child("motion"), "cv_bounce needs a grid's walls; pedestrians walk in the open");
+    auto est = plugins.estimators.make(spec.estimators.back());
+    if (!est->capabilities().position_measurements)
+      input_error(at.child("measurement"), "pedestrian tracks are positions");
+    estimators::TrackSetup setup;
+    setup.dt = spec.scenes.front().dt;
+    try {
+      (void)estimators::make_track(std::move(est), setup);
+    } catch (const InputError& err) {
+      input_error(at, err.what());
+    }
   }
   for (const auto& sc : spec.scenes) (void)read_tracks(sc.file, sc.frame_step);  // errors before any run
   return spec;
@@ -181,18 +191,18 @@ std::vector<PedestrianScore> run_pedestrians(const PedestrianSpec& spec, int job
         long long faults = 0;
         std::vector<Vec2> means(static_cast<size_t>(pred));
         std::vector<Mat2> covs(static_cast<size_t>(pred));
-        std::unique_ptr<estimators::Filter> filter;
+        std::unique_ptr<estimators::Track> filter;
         for (const auto& [t, first] : windows(tracks, obs + pred, spec.stride)) {
           const Vec2* w = tracks[t].data() + first;
           if (f < 0) {
             const Vec2 v = w[obs - 1] - w[obs - 2];
             for (int k = 1; k <= pred; ++k) means[size_t(k - 1)] = w[obs - 1] + k * v;
           } else {
-            estimators::FilterContext c;
+            estimators::TrackSetup c;
+            c.dt = sc.dt;
             c.seed = derive_seed(spec.seed, static_cast<std::uint64_t>(s), t * 100000 + first,
                                  "pedestrians");
-            const Params p(spec.estimators[size_t(f)]);
-            filter = estimators::make_filter(spec.estimators[size_t(f)]["type"], p, c);
+            filter = estimators::make_track(spec.registry->make(spec.estimators[size_t(f)]), c);
             filter->start(w[0]);
             for (int k = 1; k < obs; ++k) {
               faults += filter->predict(sc.dt) == estimators::Outcome::repaired;
