@@ -200,6 +200,17 @@ class RiskMap {
   mutable std::uint64_t revision_ = 0;  // 0: not assigned since the last change
 };
 
+/// First tick k >= 1 from which `cell` is free in every layer of `risk`
+/// (layers() + 1 when it never is; an untimed map counts as two layers): a goal
+/// reached at or after it can be kept. Used by the space-time searches.
+inline int free_from(const RiskMap& risk, int cell) {
+  const int last = std::max(risk.layers() - 1, 1);
+  if (risk.blocked(cell, last)) return last + 1;
+  int k = last;
+  while (k > 1 && !risk.blocked(cell, k - 1)) --k;
+  return k;
+}
+
 /// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).
 double chi2_2dof(double p);
 

@@ -15,17 +15,6 @@ void RiskBounded::clear() {
   generation_ = 0;
 }
 
-namespace {
-// As in space-time A*: first tick >= 1 from which `cell` stays free.
-int free_from(const RiskMap& risk, int cell) {
-  const int last = std::max(risk.layers() - 1, 1);
-  if (risk.blocked(cell, last)) return last + 1;
-  int k = last;
-  while (k > 1 && !risk.blocked(cell, k - 1)) --k;
-  return k;
-}
-}  // namespace
-
 void RiskBounded::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                         PlanResult& out) {
   Stopwatch clock;

@@ -14,20 +14,6 @@ void SpaceTimeAStar::clear() {
   cells_ = 0;
 }
 
-namespace {
-
-// First tick >= 1 from which `cell` is free in every layer (L + 1 if never):
-// the goal can be reached and kept from then on.
-int free_from(const RiskMap& risk, int cell) {
-  const int last = std::max(risk.layers() - 1, 1);
-  if (risk.blocked(cell, last)) return last + 1;
-  int k = last;
-  while (k > 1 && !risk.blocked(cell, k - 1)) --k;
-  return k;
-}
-
-}  // namespace
-
 void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                            PlanResult& out) {
   Stopwatch clock;
