@@ -1,27 +1,19 @@
 #include "estimators/filter.hpp"
 
 #include <algorithm>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/params.hpp"
+#include "estimators/bank.hpp"
+#include "estimators/filters.hpp"
+#include "estimators/wall_mixture.hpp"
 
 namespace foresight::estimators {
 
 namespace {
-
-// Forecast steps: the particle filter's come from a stream restarted per
-// forecast (filters.hpp); the Gaussian filters' are their predictions.
-template <class F>
-void begin_forecast(const F& f, std::uint64_t key) {
-  if constexpr (requires { f.begin_forecast(key); }) f.begin_forecast(key);
-}
-template <class F>
-void forecast_step(const F& f, typename F::Belief& b, double dt) {
-  if constexpr (requires { f.forecast_predict(b, dt); })
-    f.forecast_predict(b, dt);
-  else
-    f.predict(b, dt);
-}
 
 struct ModelTraits {
   const char* name;
@@ -58,10 +50,15 @@ FilterSettings settings_from(const Params& p, const FilterContext& c) {
     const std::string a = p.string("adapt");
     s.adapt_q = a == "both" || a == "q";
     s.adapt_r = a == "both" || a == "r";
+    s.q_bound = p.number("q_bound");
+    s.r_bound = p.number("r_bound");
+    s.reset_after = static_cast<int>(p.integer("reset_after"));
   }
   if (j.contains("particles")) {
     s.particles = static_cast<int>(p.integer("particles"));
     s.resample_threshold = p.number("resample_threshold");
+    s.kernel_scale = p.number("kernel_scale");
+    s.sampled_forecast = p.string("forecast") == "sampled";
   }
   s.seed = c.seed;
   return s;
@@ -72,10 +69,15 @@ template <class Visit>
 auto dispatch(const std::string& type, const Params& p, const FilterContext& c, Visit&& visit) {
   const FilterSettings s = settings_from(p, c);
   const double q = p.number("q");
-  const double r = p.number("r") > 0.0 ? p.number("r") : c.r;
+  const bool mixture = p.raw().contains("wall_mixture") && p.boolean("wall_mixture");
   auto with_filter = [&](auto m, auto z) {
     using M = decltype(m);
     using Z = decltype(z);
+    if constexpr (std::is_same_v<M, CvBounceModel>) {  // forecasts folded at the walls
+      if (mixture && type == "ekf") return visit(WallMixture<Ekf<M, Z>>(Ekf<M, Z>(m, z, s), m));
+      if (mixture && type == "aukf") return visit(WallMixture<Aukf<M, Z>>(Aukf<M, Z>(m, z, s), m));
+      if (mixture && type == "ukf") return visit(WallMixture<Ukf<M, Z>>(Ukf<M, Z>(m, z, s), m));
+    }
     if (type == "ekf") return visit(Ekf<M, Z>(m, z, s));
     if (type == "aukf") return visit(Aukf<M, Z>(m, z, s));
     if (type == "pf") return visit(Pf<M, Z>(m, z, s));
@@ -85,14 +87,7 @@ auto dispatch(const std::string& type, const Params& p, const FilterContext& c, 
     return visit(Ukf<M, Z>(m, z, s));  // "ukf" (kf on a non-linear model is refused earlier)
   };
   auto with_motion = [&](auto m) {
-    if (p.string("measurement") == "range_bearing") {
-      RangeBearingMeasurement z;
-      z.sensor = c.sensor_given ? c.sensor : Vec2d(p.number("sensor_x"), p.number("sensor_y"));
-      z.range_std = c.sensor_given ? c.range_std : p.number("range_std");
-      z.bearing_std = c.sensor_given ? c.bearing_std : p.number("bearing_std");
-      return with_filter(m, z);
-    }
-    return with_filter(m, PositionMeasurement{r});
+    return with_measurement(p, c, [&](auto z) { return with_filter(m, z); });
   };
   const std::string motion = p.string("motion");
   if (motion == "cv_bounce") {
@@ -109,181 +104,19 @@ auto dispatch(const std::string& type, const Params& p, const FilterContext& c, 
   return with_motion(CvModel{q});
 }
 
-// ---- one track -----------------------------------------------------------
-
-template <class F>
-class FilterAdapter final : public Filter {
- public:
-  explicit FilterAdapter(F f) : f_(std::move(f)) {}
-  int dim() const override { return F::N; }
-  bool started() const override { return started_; }
-  void start(const Vec2& z) override {
-    b_ = f_.init(z);
-    started_ = true;
-  }
-  Outcome predict(double dt) override {
-    ++steps_;
-    return f_.predict(b_, dt);
-  }
-  Outcome update(const Vec2& z) override {
-    ++steps_;
-    return f_.update(b_, z);
-  }
-  TrackEstimate estimate() const override {
-    const auto g = f_.gaussian(b_);
-    TrackEstimate e;
-    e.dim = F::N;
-    e.x.template head<F::N>() = g.x;
-    e.P.template topLeftCorner<F::N, F::N>() = g.P;
-    return e;
-  }
-  void predict_positions(int K, double dt, Vec2* means, Mat2* covs) const override {
-    scratch_ = b_;
-    begin_forecast(f_, steps_);
-    for (int k = 0; k < K; ++k) {
-      forecast_step(f_, scratch_, dt);
-      const auto g = f_.gaussian(scratch_);
-      means[k] = g.x.template head<2>();
-      covs[k] = g.P.template topLeftCorner<2, 2>();
-    }
-  }
-
- private:
-  F f_;
-  typename F::Belief b_{};
-  mutable typename F::Belief scratch_{};
-  bool started_ = false;
-  std::uint64_t steps_ = 0;
-};
-
-// ---- a bank of tracks ----------------------------------------------------
-
-template <class F>
-class TypedBank final : public Estimator {
- public:
-  TypedBank(F f, const EstimatorSetup& setup) : f_(std::move(f)), setup_(setup) {
-    beliefs_.resize(static_cast<size_t>(setup.count));
-    last_tick_.assign(static_cast<size_t>(setup.count), -1);
-  }
-  void reset(const EstimatorSetup&) override {}  // rebuilt by FilterBank
-  void step(int tick, std::span<const Measurement> zs, const TruthWindow*) override {
-    tick_ = tick;
-    for (size_t i = 0; i < beliefs_.size(); ++i) {
-      if (last_tick_[i] < 0) continue;
-      for (int t = last_tick_[i]; t < tick; ++t) count(f_.predict(beliefs_[i], setup_.dt));
-      last_tick_[i] = tick;
-    }
-    for (const auto& m : zs) {
-      if (m.id < 0 || m.id >= setup_.count) {
-        ++status_.rejected;
-        continue;
-      }
-      const auto i = static_cast<size_t>(m.id);
-      if (last_tick_[i] < 0) {
-        if (!m.z.allFinite()) {
-          ++status_.rejected;
-          continue;
-        }
-        beliefs_[i] = f_.init(m.z);
-        last_tick_[i] = tick;
-        continue;
-      }
-      count(f_.update(beliefs_[i], m.z));
-    }
-  }
-  void forecast(int horizon, Forecast& out) const override {
-    out.reset(tick_, setup_.count, horizon);
-    for (int i = 0; i < setup_.count; ++i) {
-      const auto ui = static_cast<size_t>(i);
-      if (last_tick_[ui] < 0) {
-        out.set_valid(i, false);
-        continue;
-      }
-      const auto g0 = f_.gaussian(beliefs_[ui]);
-      out.mean(0, i) = g0.x.template head<2>();
-      out.cov(0, i) = g0.P.template topLeftCorner<2, 2>();
-      if (horizon == 0) continue;
-      scratch_ = beliefs_[ui];
-      begin_forecast(f_, (static_cast<std::uint64_t>(tick_) << 32) ^ ui);
-      for (int k = 1; k <= horizon; ++k) {
-        forecast_step(f_, scratch_, setup_.dt);
-        const auto g = f_.gaussian(scratch_);
-        out.mean(k, i) = g.x.template head<2>();
-        out.cov(k, i) = g.P.template topLeftCorner<2, 2>();
-      }
-    }
-  }
-  EstimatorStatus status() const override { return status_; }
-
- private:
-  void count(Outcome o) {
-    if (o == Outcome::repaired) ++status_.faults;
-    if (o == Outcome::rejected) ++status_.rejected;
-  }
-  F f_;
-  EstimatorSetup setup_;
-  std::vector<typename F::Belief, Eigen::aligned_allocator<typename F::Belief>> beliefs_;
-  mutable typename F::Belief scratch_{};
-  std::vector<int> last_tick_;
-  int tick_ = 0;
-  EstimatorStatus status_;
-};
-
-// The registered estimator: keeps the parameters, builds the typed bank at reset.
-class FilterBank final : public Estimator {
- public:
-  FilterBank(std::string type, Params p) : type_(std::move(type)), p_(std::move(p)) {}
-  EstimatorCapabilities capabilities() const override {
-    const bool position = p_.string("measurement") == "position";
-    return {.needs_truth = false, .position_measurements = position,
-            .range_bearing_measurements = !position};
-  }
-  void reset(const EstimatorSetup& setup) override {
-    FilterContext c;
-    c.max_x = setup.width - 1;
-    c.max_y = setup.height - 1;
-    c.r = setup.measurement_std;
-    c.seed = setup.seed;
-    if (setup.sensor.kind == MeasurementKind::range_bearing) {
-      c.sensor_given = true;
-      c.sensor = setup.sensor.origin;
-      c.range_std = setup.sensor.range_std;
-      c.bearing_std = setup.sensor.bearing_std;
-    }
-    bank_ = dispatch(type_, p_, c, [&](auto f) -> std::unique_ptr<Estimator> {
-      return std::make_unique<TypedBank<decltype(f)>>(std::move(f), setup);
-    });
-  }
-  void step(int tick, std::span<const Measurement> z, const TruthWindow* t) override {
-    bank_->step(tick, z, t);
-  }
-  void forecast(int horizon, Forecast& out) const override { bank_->forecast(horizon, out); }
-  EstimatorStatus status() const override { return bank_ ? bank_->status() : EstimatorStatus{}; }
-
- private:
-  std::string type_;
-  Params p_;
-  std::unique_ptr<Estimator> bank_;
-};
-
 ParamSpecs common_params(const std::string& default_motion) {
+  const ParamSpecs z = measurement_params();
   return {
       param::choice("motion", default_motion, {"cv", "cv_bounce", "ct", "rw"},
                     "motion model: constant velocity, with border reflection, coordinated turn, "
                     "random-walk velocity"),
-      param::choice("measurement", "position", {"position", "range_bearing"},
-                    "measurement model (trials measure positions)"),
+      z[0],
       param::number("q", 0.01, 0.0, 1e6,
                     "process noise spectral density (units^2/time^3; rw: velocity variance per time)"),
       param::number("q_turn", 1e-4, 0.0, 1e3, "ct: turn-rate noise spectral density, rad^2/time^3"),
       param::number("v0", 1.0, 1e-6, 1e3, "initial velocity std per axis, units per time"),
       param::number("w0", 0.1, 1e-6, 1e3, "ct: initial turn-rate std, rad per time"),
-      param::number("r", 0.0, 0.0, 1e6,
-                    "position measurement std; 0: the sensor's (trials) or 0.3 (track)"),
-      param::number("range_std", 0.1, 1e-9, 1e6, "range_bearing: range noise std"),
-      param::number("bearing_std", 0.01, 1e-9, 3.0, "range_bearing: bearing noise std, rad"),
-      param::number("sensor_x", 0.0, -1e9, 1e9, "range_bearing: sensor position x"),
-      param::number("sensor_y", 0.0, -1e9, 1e9, "range_bearing: sensor position y"),
+      z[1], z[2], z[3], z[4], z[5],
   };
 }
 
@@ -320,41 +153,68 @@ ParamCheck needs(bool linear) {
 
 }  // namespace
 
-std::unique_ptr<Filter> make_filter(const std::string& type, const Params& p,
-                                    const FilterContext& c) {
-  return dispatch(type, p, c, [](auto f) -> std::unique_ptr<Filter> {
-    return std::make_unique<FilterAdapter<decltype(f)>>(std::move(f));
-  });
-}
-
-const std::vector<std::string>& filter_names() {
-  static const std::vector<std::string> names = {"kf", "ekf", "ukf", "aukf", "pf"};
-  return names;
+ParamSpecs measurement_params() {
+  return {
+      param::choice("measurement", "position", {"position", "range_bearing"},
+                    "measurement model (trials measure positions)"),
+      param::number("r", 0.0, 0.0, 1e6,
+                    "position measurement std; 0: the sensor's (trials) or 0.3 (track)"),
+      param::number("range_std", 0.1, 1e-9, 1e6, "range_bearing: range noise std"),
+      param::number("bearing_std", 0.01, 1e-9, 3.0, "range_bearing: bearing noise std, rad"),
+      param::number("sensor_x", 0.0, -1e9, 1e9, "range_bearing: sensor position x"),
+      param::number("sensor_y", 0.0, -1e9, 1e9, "range_bearing: sensor position y"),
+  };
 }
 
 void register_filters(Registry<Estimator>& r) {
   auto factory = [](const char* type) {
-    return [type](const Params& p) { return std::make_unique<FilterBank>(type, p); };
+    return [type](const Params& p) {
+      const std::string t = type;
+      EstimatorCapabilities caps;
+      caps.position_measurements = p.string("measurement") == "position";
+      caps.range_bearing_measurements = !caps.position_measurements;
+      caps.full_state = true;
+      return make_built_estimator(
+          [t, p](const FilterContext& c, auto visit) { return dispatch(t, p, c, visit); }, caps);
+    };
   };
   r.add("kf", "Kalman filter; linear models only (cv or rw, position)", common_params("cv"),
         factory("kf"), needs(true));
-  r.add("ekf", "extended Kalman filter, analytic Jacobians", common_params("cv_bounce"),
-        factory("ekf"), needs(false));
+  const ParamSpec mixture = param::boolean(
+      "wall_mixture", false,
+      "cv_bounce: forecasts as Gaussian mixtures folded at the walls (wall_mixture.hpp)");
+  ParamSpecs ekf = common_params("cv_bounce");
+  ekf.push_back(mixture);
+  r.add("ekf", "extended Kalman filter, analytic Jacobians", ekf, factory("ekf"), needs(false));
   ParamSpecs ukf = common_params("cv_bounce");
   append(ukf, sigma_params());
+  ukf.push_back(mixture);
   r.add("ukf", "unscented Kalman filter (paper 2.2); cv_bounce: the paper's obstacles", ukf,
         factory("ukf"));
   ParamSpecs aukf = ukf;
   append(aukf, {param::number("forgetting", 0.3, 0.0, 1.0,
                               "forgetting factor a of the noise estimates (0.3 in Akhlaghi et al.)"),
-                param::choice("adapt", "both", {"both", "q", "r"}, "which noise to estimate")});
+                param::choice("adapt", "both", {"both", "q", "r"}, "which noise to estimate"),
+                param::number("q_bound", 100.0, 1.0, 1e12,
+                              "adapted Q stays within [Q0 / q_bound, q_bound Q0] (Q0: the model's)"),
+                param::number("r_bound", 100.0, 1.0, 1e12,
+                              "adapted R stays within [R0 / r_bound, r_bound R0]"),
+                param::integer("reset_after", 5, 1, 1000000,
+                               "gated innovations in a row after which the track restarts")});
   r.add("aukf", "adaptive UKF estimating Q and R from innovations (Akhlaghi et al. 2017)", aukf,
         factory("aukf"));
   ParamSpecs pf = common_params("cv_bounce");
   append(pf, {param::integer("particles", 1000, 1, 10000000, "number of particles N"),
               param::number("resample_threshold", 0.5, 0.0, 1.0,
-                            "resample when the effective sample size < threshold N")});
-  r.add("pf", "bootstrap particle filter, systematic resampling", pf, factory("pf"));
+                            "resample when the effective sample size < threshold N"),
+              param::number("kernel_scale", 1.0, 0.0, 10.0,
+                            "regularised resampling: Gaussian kernel bandwidth in units of "
+                            "Musso et al.'s h_opt (0: plain bootstrap)"),
+              param::choice("forecast", "moments", {"moments", "sampled"},
+                            "forecast: the cloud moved without noise plus the process noise in "
+                            "closed form, or with drawn noise (pf.hpp)")});
+  r.add("pf", "particle filter, systematic resampling, regularised (Musso et al. 2001)", pf,
+        factory("pf"));
 }
 
 }  // namespace foresight::estimators

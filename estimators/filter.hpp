@@ -1,76 +1,47 @@
-// The filters behind one run-time interface, and their registration.
+// The filters kf, ekf, ukf, aukf and pf (kf.hpp ... pf.hpp) as registered
+// estimators.
 //
-// Each of kf, ekf, ukf, aukf and pf (filters.hpp) is a registered estimator
-// with a motion model (`motion`: cv, cv_bounce, ct, rw) and a measurement
-// model (`measurement`: position, range_bearing) chosen by name (models.hpp).
-// A combination that cannot work is refused when the experiment file is
-// resolved, naming the JSON pointer: the kf needs linear models (cv or rw
-// with position), the ekf a motion model with a Jacobian (all of ours have
-// one). The same filters serve three callers:
-//   - experiment trials, as a bank of one filter per obstacle (an Estimator;
-//     cv_bounce's walls are the grid's, r is the sensor's unless set);
-//   - `foresight track` and the filter-selection study, one track at a time
-//     through `Filter`, with dt from the data.
-// Every typed combination is built once per call of a factory; steps are
-// then direct (non-virtual) calls inside the typed bank.
+// Each is registered with a motion model (`motion`: cv, cv_bounce, ct, rw)
+// and a measurement model (`measurement`: position, range_bearing) chosen by
+// name (models.hpp). A combination that cannot work is refused when the
+// experiment file is resolved, naming the JSON pointer: the kf needs linear
+// models (cv or rw with position), the ekf a motion model with a Jacobian
+// (all of ours have one). Each typed combination is built once per reset
+// (bank.hpp); steps are then direct (non-virtual) calls inside the typed
+// bank. The same estimators run experiment trials (a bank of one filter per
+// obstacle; cv_bounce's walls are the grid's, r is the sensor's unless set)
+// and, through make_track (estimator.hpp), `foresight track` and the studies
+// (one track, dt from the data, the whole state reported).
 #pragma once
 
-#include <cstdint>
-#include <memory>
-#include <string>
+#include <utility>
 
-#include <Eigen/Core>
-
-#include "core/grid.hpp"
 #include "core/params.hpp"
+#include "core/registry.hpp"
+#include "estimators/bank.hpp"
 #include "estimators/estimator.hpp"
-#include "estimators/filters.hpp"
+#include "estimators/models.hpp"
 
 namespace foresight::estimators {
 
-/// What a filter needs from where it runs.
-struct FilterContext {
-  double max_x = -1.0, max_y = -1.0;  // cv_bounce's walls at 0 and max (< 0: none known)
-  double r = 0.3;                   // position noise std when the parameter r is 0
-  std::uint64_t seed = 1;           // the particle filter's stream
-  // Trials with a range_bearing sensor: its station and noise replace the
-  // estimator's sensor_x, sensor_y, range_std and bearing_std.
-  bool sensor_given = false;
-  Vec2 sensor = Vec2::Zero();
-  double range_std = 0.1, bearing_std = 0.01;
-};
+/// The measurement model's parameters, shared by every filter: measurement
+/// (position, range_bearing), r, range_std, bearing_std, sensor_x, sensor_y.
+ParamSpecs measurement_params();
 
-/// The mean and covariance of a track; the state's first `dim` entries are used.
-struct TrackEstimate {
-  int dim = 4;
-  Eigen::Matrix<double, 5, 1> x = Eigen::Matrix<double, 5, 1>::Zero();
-  Eigen::Matrix<double, 5, 5> P = Eigen::Matrix<double, 5, 5>::Identity();
-};
-
-/// One track, one filter.
-class Filter {
- public:
-  virtual ~Filter() = default;
-  virtual int dim() const = 0;
-  virtual bool started() const = 0;
-  /// Starts the track at a measurement (position from it, velocity 0).
-  virtual void start(const Vec2& z) = 0;
-  virtual Outcome predict(double dt) = 0;
-  virtual Outcome update(const Vec2& z) = 0;
-  virtual TrackEstimate estimate() const = 0;
-  /// Position mean and covariance k dt ahead, k = 1..K, without measurements
-  /// (from a copy: the track is unchanged; the pf draws from its stream).
-  virtual void predict_positions(int K, double dt, Vec2* means, Mat2* covs) const = 0;
-};
-
-/// Builds filter `type` ("kf", "ekf", "ukf", "aukf", "pf") from its resolved
-/// parameters. Throws InputError for a combination that cannot run here
-/// (cv_bounce without walls).
-std::unique_ptr<Filter> make_filter(const std::string& type, const Params& p,
-                                    const FilterContext& c);
-
-/// The registered names of the filters.
-const std::vector<std::string>& filter_names();
+/// Calls visit(Z) with the measurement model the parameters name (r = 0:
+/// the context's, i.e. the sensor's in trials; a trial's range_bearing sensor
+/// gives its station and noise).
+template <class Visit>
+auto with_measurement(const Params& p, const FilterContext& c, Visit&& visit) {
+  if (p.string("measurement") == "range_bearing") {
+    RangeBearingMeasurement z;
+    z.sensor = c.sensor_given ? c.sensor : Vec2d(p.number("sensor_x"), p.number("sensor_y"));
+    z.range_std = c.sensor_given ? c.range_std : p.number("range_std");
+    z.bearing_std = c.sensor_given ? c.bearing_std : p.number("bearing_std");
+    return visit(z);
+  }
+  return visit(PositionMeasurement{p.number("r") > 0.0 ? p.number("r") : c.r});
+}
 
 /// Registers kf, ekf, ukf, aukf and pf as estimators.
 void register_filters(Registry<Estimator>& estimators);

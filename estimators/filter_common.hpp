@@ -7,7 +7,7 @@
 //   Outcome update(Belief&, z)         one measurement
 //   Gaussian<N> gaussian(const Belief&)
 // and never throws: a covariance that lost positive definiteness is
-// repaired and the step reports Outcome::repaired; a non-finite measurement
+// repaired and the step reports Outcome::repaired (estimator.hpp); a non-finite measurement
 // is Outcome::rejected and leaves the belief unchanged.
 //
 // Track start (all filters, initial_belief): position and its covariance
@@ -18,12 +18,11 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "estimators/estimator.hpp"  // Outcome
 #include "estimators/gaussian.hpp"
 #include "estimators/models.hpp"
 
 namespace foresight::estimators {
-
-enum class Outcome { ok, repaired, rejected };
 
 /// Settings shared by the filters (each reads the ones it uses).
 struct FilterSettings {
@@ -36,9 +35,13 @@ struct FilterSettings {
   // aukf
   double forgetting = 0.3;
   bool adapt_q = true, adapt_r = true;
+  double q_bound = 100.0, r_bound = 100.0;  // Q0 / b <= Q <= b Q0, the same for R
+  int reset_after = 5;                      // gated updates in a row before a restart
   // pf
   int particles = 1000;
   double resample_threshold = 0.5;
+  double kernel_scale = 1.0;  // regularised resampling: bandwidth / h_opt (0: none)
+  bool sampled_forecast = false;  // forecasts draw the process noise (else closed form)
   std::uint64_t seed = 1;
 };
 

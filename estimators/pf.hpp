@@ -8,10 +8,31 @@
 //   update   w_i <- w_i exp(-1/2 r_i^T R^-1 r_i),  r_i = r(z, h(x_i)), normalised
 //   resample systematic (G. Kitagawa, "Monte Carlo filter and smoother for
 //            non-Gaussian nonlinear state space models", JCGS 5(1), 1996)
-//            when the effective sample size 1 / sum w_i^2 < resample_threshold N
+//            when the effective sample size 1 / sum w_i^2 < resample_threshold N,
+//            then regularised (the post-regularised PF of C. Musso, N. Oudjane &
+//            F. Le Gland, "Improving regularised particle filters", in Doucet, de
+//            Freitas & Gordon (eds.), Sequential Monte Carlo Methods in Practice,
+//            2001, ch. 12): every particle moves by a draw of the Gaussian kernel,
+//              x_i <- x_i + h D e_i,  e_i ~ N(0, I),  D D^T = the weighted
+//              covariance of the cloud before resampling,
+//              h = kernel_scale h_opt,  h_opt = (4 / (N (n + 2)))^(1 / (n + 4))
+//            (the bandwidth that minimises the mean integrated square error for a
+//            Gaussian density of dimension n). Without it the duplicates a
+//            resampling makes collapse the cloud (PF-100's NEES reached 1e11 on a
+//            linear scenario); kernel_scale = 0 is the plain bootstrap filter.
 //   gaussian mean sum w_i x_i, covariance sum w_i (x_i - m)(x_i - m)^T
-// All draws come from the filter's own seeded Boost generator; forecasts
-// from a second stream restarted per forecast (begin_forecast).
+// All draws come from the filter's own seeded Boost generator.
+// Forecasts (`forecast`):
+//   moments  (default) every particle moves by f without noise and the
+//            process noise enters in closed form: S_k = F S_{k-1} F^T + Q,
+//            S_0 = 0, F = df/dx at the cloud's mean; the forecast at k is the
+//            cloud's weighted mean and covariance plus S_k. Exact moments for
+//            the linear models (cv, rw), a linearisation of the noise part for
+//            cv_bounce near the walls and for ct. No draws: ~25x cheaper than
+//            sampling at 500 particles (tests/bench/filter_bench.cpp).
+//   sampled  particles through f plus drawn noise, from a second stream
+//            restarted per forecast (begin_forecast), so a forecast neither
+//            changes the filter's stream nor differs between two calls.
 // A likelihood that underflows for every particle resets the weights to
 // uniform (a fault). A measurement outside the 1 - 1e-6 gate of every
 // particle means the cloud lost the target (after a long gap in time, or a
@@ -21,7 +42,8 @@
 // particle's velocity.
 //
 // Parameters: particles N (1000; 100 is a cheap bank), resample_threshold
-// in [0, 1] (0.5), and the models' and v0.
+// in [0, 1] (0.5), kernel_scale >= 0 (1: Musso et al.'s h_opt; 0: none),
+// forecast (moments, sampled), and the models' and v0.
 #pragma once
 
 #include <algorithm>
@@ -74,11 +96,51 @@ class Pf {
 
   Outcome predict(Belief& b, double dt) const { return propagate(b, dt, rng_); }
 
-  /// Forecast steps draw from their own stream, restarted at `key` by
-  /// begin_forecast, so a forecast neither changes the filter's stream nor
-  /// differs between two calls on the same belief.
+  /// The forecast (header): the cloud, and the process noise accumulated in
+  /// closed form (moments) or drawn (sampled).
+  struct ForecastState {
+    Belief cloud;
+    MatN<N> S = MatN<N>::Zero();
+    EIGEN_MAKE_ALIGNED_OPERATOR_NEW
+  };
+  /// Forecast draws (sampled) come from their own stream, restarted at `key`.
   void begin_forecast(std::uint64_t key) const { frng_.seed(splitmix64(s_.seed ^ splitmix64(key))); }
-  Outcome forecast_predict(Belief& b, double dt) const { return propagate(b, dt, frng_); }
+  void forecast_start(const Belief& b, ForecastState& f) const {
+    f.cloud.X = b.X;  // same size every call: no allocation after the first
+    f.cloud.w = b.w;
+    f.S.setZero();
+  }
+  void forecast_advance(ForecastState& f, double dt) const {
+    if (s_.sampled_forecast) {
+      propagate(f.cloud, dt, frng_);
+      return;
+    }
+    const VecN<N> mean = f.cloud.X * f.cloud.w;
+    const MatN<N> F = m_.jacobian(mean, dt);
+    f.S = F * f.S * F.transpose() + Q(dt);
+    symmetrise<N>(f.S);
+    for (int i = 0; i < f.cloud.X.cols(); ++i) {
+      VecN<N> x = f.cloud.X.col(i);
+      m_.f(x, dt);
+      f.cloud.X.col(i) = x;
+    }
+  }
+  template <class C>
+  int forecast_components(const ForecastState& f, C* out) const {
+    const Eigen::Matrix<double, N, Eigen::Dynamic>& X = f.cloud.X;
+    const Vec2d m = X.template topRows<2>() * f.cloud.w;
+    Mat2d C2 = Mat2d::Zero();
+    for (int i = 0; i < X.cols(); ++i) {
+      const Vec2d d = X.template block<2, 1>(0, i) - m;
+      C2.noalias() += f.cloud.w(i) * d * d.transpose();
+    }
+    C2 += f.S.template topLeftCorner<2, 2>();
+    symmetrise<2>(C2);
+    out[0].w = 1.0;
+    out[0].m = m;
+    out[0].C = C2;
+    return 1;
+  }
 
   Outcome update(Belief& b, const Vec2d& z) const {
     if (!z_.valid(z)) return Outcome::rejected;
@@ -102,7 +164,11 @@ class Pf {
     } else {
       b.w /= sum;
     }
-    if (1.0 / b.w.squaredNorm() < s_.resample_threshold * n) resample(b);
+    if (1.0 / b.w.squaredNorm() < s_.resample_threshold * n) {
+      const Gaussian<N> before = gaussian(b);
+      resample(b);
+      regularise(b, before.P);
+    }
     return o;
   }
 
@@ -119,11 +185,16 @@ class Pf {
   }
 
  private:
-  Outcome propagate(Belief& b, double dt, Rng& rng) const {
+  const MatN<N>& Q(double dt) const {
     if (dt != dt_) {
       dt_ = dt;
-      Lq_ = sqrt_psd(m_.Q(dt));
+      Q_ = m_.Q(dt);
+      Lq_ = sqrt_psd(Q_);
     }
+    return Q_;
+  }
+  Outcome propagate(Belief& b, double dt, Rng& rng) const {
+    (void)Q(dt);
     for (int i = 0; i < b.X.cols(); ++i) {
       VecN<N> x = b.X.col(i);
       m_.f(x, dt);
@@ -141,6 +212,16 @@ class Pf {
     Eigen::SelfAdjointEigenSolver<MatN<N>> es(P);
     return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
            es.eigenvectors().transpose();
+  }
+  // The post-regularisation kernel step (header): x_i += h D e_i.
+  void regularise(Belief& b, const MatN<N>& P) const {
+    if (!(s_.kernel_scale > 0.0)) return;
+    const int n = static_cast<int>(b.X.cols());
+    const double h = s_.kernel_scale * std::pow(4.0 / (n * (N + 2.0)), 1.0 / (N + 4.0));
+    MatN<N> D;
+    if (!cholesky<N>(P, D)) D = sqrt_psd(P);  // a degenerate cloud: the symmetric root
+    D *= h;
+    for (int i = 0; i < n; ++i) b.X.col(i) += D * normal_vector(rng_);
   }
   // Systematic resampling: one uniform offset, N evenly spaced pointers.
   void resample(Belief& b) const {
@@ -168,7 +249,7 @@ class Pf {
   mutable Eigen::VectorXd q_;
   mutable Eigen::Matrix<double, N, Eigen::Dynamic> scratch_;
   mutable double dt_ = -1.0;
-  mutable MatN<N> Lq_ = MatN<N>::Zero();
+  mutable MatN<N> Lq_ = MatN<N>::Zero(), Q_ = MatN<N>::Zero();
   Mat2d Rinv_;
 };
 

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "estimators/filter.hpp"
+#include "estimators/imm.hpp"
 
 namespace foresight::estimators {
 
@@ -78,6 +79,7 @@ void register_plugins(Registry<Estimator>& r) {
   r.add("last_observation", "last measurement, zero velocity: the classic A* baseline's knowledge",
         {}, [](const Params&) { return std::make_unique<LastObservation>(); });
   register_filters(r);
+  register_imm(r);
   r.add("oracle", "the true future positions: an upper bound for any filter",
         {param::number("std", 0.05, 1e-6, 10.0, "std of the reported covariance, cells")},
         [](const Params& p) { return std::make_unique<Oracle>(p.number("std")); });

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <sstream>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -492,14 +493,16 @@ int cmd_export(const std::vector<std::string>& args) {
 po::options_description track_options() {
   po::options_description opts("foresight track");
   opts.add_options()("help,h", "this help")("estimator,e", po::value<std::string>(),
-                                            "filter: kf, ekf, ukf, aukf or pf")(
+                                            "a registered estimator (foresight list): kf, ekf, ukf, imm, ...")(
       "measurements,m", po::value<std::string>(), "CSV with t,id,x,y or t,id,range,bearing")(
       "set", po::value<std::vector<std::string>>()->composing(),
       "estimator parameter key=value (repeatable)")(
       "predict", po::value<int>()->default_value(0), "predicted positions per row, K")(
       "dt", po::value<double>()->default_value(0.0),
       "prediction step, s (default: each id's last sampling interval)")(
-      "sensor", po::value<std::string>(), "sensor position X,Y for range and bearing");
+      "sensor", po::value<std::string>(), "sensor position X,Y for range and bearing")(
+      "seed", po::value<std::uint64_t>()->default_value(1),
+      "seed of the tracks' random streams (particle filters)");
   return opts;
 }
 
@@ -518,6 +521,7 @@ int cmd_track(const std::vector<std::string>& args, const Plugins& plugins) {
   if (vm.count("set")) o.sets = vm["set"].as<std::vector<std::string>>();
   o.predict = vm["predict"].as<int>();
   o.dt = vm["dt"].as<double>();
+  o.seed = vm["seed"].as<std::uint64_t>();
   if (vm.count("sensor")) {
     const std::string s = vm["sensor"].as<std::string>();
     double x = 0, y = 0;

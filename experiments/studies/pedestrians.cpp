@@ -11,7 +11,7 @@
 #include "core/error.hpp"
 #include "core/input.hpp"
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "experiments/results/recorder.hpp"
 #include "experiments/analysis/statistics.hpp"
 #include "experiments/analysis/summary.hpp"
@@ -78,9 +78,10 @@ PedestrianScore score(const PedestrianSpec& spec, int s, const std::vector<Track
       const Vec2 v = w[obs - 1] - w[obs - 2];
       for (int k = 1; k <= pred; ++k) means[size_t(k - 1)] = w[obs - 1] + k * v;
     } else {
-      estimators::FilterContext c;
+      estimators::TrackSetup c;
+      c.dt = sc.dt;
       c.seed = derive_seed(spec.seed, static_cast<std::uint64_t>(s), t * 100000 + first, "pedestrians");
-      auto filter = estimators::make_filter((*e)["type"], Params(*e), c);
+      auto filter = estimators::make_track(spec.registry->make(*e), c);
       filter->start(w[0]);
       for (int k = 1; k < obs; ++k) {
         r.faults += filter->predict(sc.dt) == estimators::Outcome::repaired;
@@ -113,6 +114,7 @@ PedestrianSpec load_pedestrians(const std::string& file, const json& doc, const 
   const Location root{file, ""};
   PedestrianSpec spec;
   spec.file = file;
+  spec.registry = &plugins.estimators;
   spec.source = doc;
   json top = doc;
   for (const char* k : {"scenes", "filters"})
@@ -173,15 +175,33 @@ PedestrianSpec load_pedestrians(const std::string& file, const json& doc, const 
   for (size_t f = 0; f < given.size(); ++f) {
     const Location at = root.child("filters").child(f).child("estimator");
     json e = given[f];
-    if (!e.contains("motion")) e["motion"] = "cv";
+    const PluginInfo& info = *plugins.estimators.find(e["type"].get<std::string>());
+    auto declares = [&](const std::string& key) {
+      for (const auto& p : info.params)
+        if (p.name == key) return true;
+      return false;
+    };
+    if (!e.contains("motion") && declares("motion")) e["motion"] = "cv";
     spec.estimators.push_back(resolve_plugin("estimator", e, at, plugins.lookup()));
-    if (spec.estimators.back()["measurement"] != "position")
-      input_error(at.child("measurement"), "pedestrian tracks are positions");
-    if (spec.estimators.back()["motion"] == "cv_bounce")
+    if (spec.estimators.back().value("motion", "") == "cv_bounce")
       input_error(at.child("motion"), "cv_bounce needs a grid's walls; pedestrians walk in the open");
-    // The grid: every combination of the tune lists (the first key varies slowest).
+    {
+      auto est = plugins.estimators.make(spec.estimators.back());
+      if (!est->capabilities().position_measurements)
+        input_error(at.child("measurement"), "pedestrian tracks are positions");
+      estimators::TrackSetup setup;
+      setup.dt = spec.scenes.front().dt;
+      try {
+        (void)estimators::make_track(std::move(est), setup);
+      } catch (const InputError& err) {
+        input_error(at, err.what());
+      }
+    }
+    // The grid: every combination of the tune lists the estimator declares
+    // (the first key varies slowest; an estimator without a key runs without it).
     std::vector<json> points = {e};
     for (const auto& [k, values] : tune.items()) {
+      if (!declares(k)) continue;
       std::vector<json> next;
       for (const auto& pnt : points)
         for (const auto& v : values) {
@@ -310,7 +330,8 @@ json summarize_pedestrians(const PedestrianSpec& spec, const std::vector<Pedestr
                                          : spec.estimators[size_t(r.filter)];
     if (r.grid_point >= 0) {
       json chosen = json::object();
-      for (const auto& k : spec.tune_keys) chosen[k] = g["estimator"][k];
+      for (const auto& k : spec.tune_keys)
+        if (g["estimator"].contains(k)) chosen[k] = g["estimator"][k];
       g["tuned"] = chosen;
     }
     groups.push_back(g);

@@ -5,6 +5,8 @@
 // over the observed positions and predicts the rest;
 //   ADE = mean over the predicted steps of |prediction - truth| (metres),
 //   FDE = |prediction - truth| at the last step.
+// Any registered estimator that takes positions runs, one track per window
+// (estimators::make_track; motion cv unless given, where it has a motion).
 // Beside every filter, the constant-velocity baseline that uses only the
 // last two observed positions: p_{n+k} = p_n + k (p_n - p_{n-1}).
 // Scene files are `frame id x y` (tabs or spaces); a track is the rows of
@@ -53,6 +55,7 @@ struct PedestrianSpec {
   std::vector<std::string> tune_keys;
   std::vector<std::vector<json>> grid;  // per filter: resolved estimators, one per grid point
   json source;
+  const Registry<estimators::Estimator>* registry = nullptr;  // builds them, one per window
 };
 
 bool is_pedestrians(const json& doc);

@@ -14,7 +14,7 @@
 #include "core/error.hpp"
 #include "core/input.hpp"
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "experiments/spec/spec.hpp"
 
 namespace foresight::experiments {
@@ -158,13 +158,7 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
     throw InputError(o.measurements + ":" + std::to_string(mf.header_line),
                      "range and bearing measurements need --sensor X,Y");
 
-  const auto& names = estimators::filter_names();
-  if (std::find(names.begin(), names.end(), o.estimator) == names.end()) {
-    std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-    throw InputError("--estimator", "'" + o.estimator + "' is not a filter; track runs one of " + list);
-  }
-  // The estimator: cv and position (or range_bearing) unless --set says otherwise.
+  // The estimator: cv and position (or range_bearing) where it has those keys, unless --set says otherwise.
   json given = {{"type", o.estimator}};
   for (const auto& s : o.sets) {
     const size_t eq = s.find('=');
@@ -173,8 +167,19 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
     json value = json::parse(text, nullptr, false);
     given[key] = value.is_discarded() ? json(text) : value;
   }
-  if (!given.contains("motion")) given["motion"] = "cv";
-  if (mf.range_bearing) {
+  const PluginInfo* plugin = plugins.estimators.find(o.estimator);
+  if (plugin == nullptr) {
+    std::string list;
+    for (const PluginInfo* p : plugins.estimators.plugins()) list += (list.empty() ? "" : ", ") + p->name;
+    throw InputError("--estimator", "unknown estimator '" + o.estimator + "'; registered: " + list);
+  }
+  auto declares = [&](const char* key) {
+    for (const auto& spec : plugin->params)
+      if (spec.name == key) return true;
+    return false;
+  };
+  if (!given.contains("motion") && declares("motion")) given["motion"] = "cv";
+  if (mf.range_bearing && declares("measurement")) {
     given["measurement"] = "range_bearing";
     given["sensor_x"] = o.sensor.x();
     given["sensor_y"] = o.sensor.y();
@@ -182,9 +187,39 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
   const json resolved =
       resolve_plugin("estimator", given, Location{"--estimator/--set", ""}, plugins.lookup());
   const std::string type = resolved.at("type").get<std::string>();
-  const Params params(resolved);
-  estimators::FilterContext ctx;
-  (void)estimators::make_filter(type, params, ctx);  // refuses cv_bounce before any output
+  // The nominal step (an estimator run as a bank ticks by it): --dt, or the
+  // file's shortest sampling interval of one id.
+  double nominal = o.dt;
+  if (!(nominal > 0.0)) {
+    std::map<std::string, double> last;
+    for (const auto& r : mf.rows) {
+      auto [it, first] = last.try_emplace(r.id, r.t);
+      const double step = r.t - it->second;
+      if (!first && step > 0.0 && (!(nominal > 0.0) || step < nominal)) nominal = step;
+      it->second = r.t;
+    }
+    if (!(nominal > 0.0)) nominal = 1.0;
+  }
+  auto build = [&](std::uint64_t seed) {
+    estimators::TrackSetup setup;
+    setup.dt = nominal;
+    setup.seed = seed;
+    try {
+      auto e = plugins.estimators.make(resolved);
+      const bool positions = e->capabilities().position_measurements;
+      if (positions == mf.range_bearing)
+        throw InputError("--estimator", "'" + type + "' takes " +
+                                            (positions ? "positions" : "range and bearing") +
+                                            ", the file has " +
+                                            (mf.range_bearing ? "range and bearing" : "positions"));
+      return estimators::make_track(std::move(e), setup);
+    } catch (const InputError& e) {
+      // Name the estimator (a cv_bounce without walls, an oracle).
+      if (std::string(e.what()).find("--estimator") != std::string::npos) throw;
+      throw InputError("--estimator", "'" + type + "' cannot run as a track: " + e.what());
+    }
+  };
+  (void)build(derive_seed(o.seed, 0, 0, "track"));  // refuses what cannot run before any output
 
   if (type == "pf") {
     std::set<std::string> ids;
@@ -194,7 +229,7 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
     if (!why.empty()) throw InputError(o.measurements, why);
   }
   struct Track {
-    std::unique_ptr<estimators::Filter> f;
+    std::unique_ptr<estimators::Track> f;
     double last_t = 0.0;
     double interval = 0.0;  // the last sampling interval, 0 before there is one
   };
@@ -208,10 +243,7 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
   long long rejected = 0, faults = 0;
   for (const auto& r : mf.rows) {
     Track& tr = tracks[r.id];
-    if (!tr.f) {
-      ctx.seed = derive_seed(1, 0, tracks.size(), "track");
-      tr.f = estimators::make_filter(type, params, ctx);
-    }
+    if (!tr.f) tr.f = build(derive_seed(o.seed, 0, tracks.size(), "track"));
     if (!tr.f->started()) {
       if (!r.z.allFinite()) {
         ++rejected;
@@ -231,8 +263,10 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
       faults += u == estimators::Outcome::repaired;
     }
     const auto e = tr.f->estimate();
+    // An estimator that reports positions only leaves the velocity columns empty.
     text << fmt(r.t) << "," << r.id << "," << fmt(e.x(0)) << "," << fmt(e.x(1)) << ","
-         << fmt(e.x(2)) << "," << fmt(e.x(3)) << "," << fmt(e.P(0, 0)) << "," << fmt(e.P(1, 1));
+         << (e.dim >= 4 ? fmt(e.x(2)) : "") << "," << (e.dim >= 4 ? fmt(e.x(3)) : "") << ","
+         << fmt(e.P(0, 0)) << "," << fmt(e.P(1, 1));
     const double pdt = o.dt > 0.0 ? o.dt : tr.interval;
     if (o.predict > 0 && pdt > 0.0) {
       tr.f->predict_positions(o.predict, pdt, means.data(), covs.data());
@@ -243,9 +277,11 @@ void run_track(const TrackOptions& o, const Plugins& plugins, std::ostream& out,
     text << "\n";
   }
   out << text.str();
+  std::string models;
+  for (const char* k : {"motion", "measurement"})
+    if (resolved.contains(k)) models += (models.empty() ? "" : ", ") + resolved.at(k).get<std::string>();
   log << "foresight track: " << mf.rows.size() << " rows, " << tracks.size() << " ids, " << type
-      << " (" << resolved.at("motion").get<std::string>() << ", "
-      << resolved.at("measurement").get<std::string>() << "), " << rejected
+      << (models.empty() ? "" : " (" + models + ")") << ", " << rejected
       << " measurements rejected, " << faults << " filter faults\n";
 }
 

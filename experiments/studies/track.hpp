@@ -3,14 +3,20 @@
 //
 // Input CSV with a header naming the columns t,id,x,y (positions) or
 // t,id,range,bearing (from a sensor at --sensor X,Y), in any order, other
-// columns ignored; rows sorted by t (seconds). One filter per id, started at
-// the id's first row (position from it, velocity 0), then predicted by the
-// time since the id's previous row and updated. Output CSV, one row per
-// input row: t,id,x,y,vx,vy,var_x,var_y and, with --predict K, x1,y1..xK,yK,
+// columns ignored; rows sorted by t (seconds). One track of the estimator
+// per id (any registered estimator, through estimators::make_track: the
+// filters step any dt exactly; an estimator without a track of its own runs
+// as a bank ticking by --dt or the file's shortest sampling interval),
+// started at the id's first row, then predicted by the time since the id's
+// previous row and updated. Track i draws from the stream
+// derive_seed(--seed, 0, i, "track"). Output CSV, one row per
+// input row: t,id,x,y,vx,vy,var_x,var_y (vx, vy empty for an estimator that
+// reports positions only) and, with --predict K, x1,y1..xK,yK,
 // the predicted mean positions k dt ahead (dt = --dt, or the id's last
 // sampling interval; empty before an id has one).
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -28,6 +34,7 @@ struct TrackOptions {
   double dt = 0.0;  // 0: each id's last sampling interval
   bool has_sensor = false;
   Vec2 sensor = Vec2::Zero();
+  std::uint64_t seed = 1;  // the tracks' random streams (particle filters)
 };
 
 /// One measurement row.

@@ -15,7 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "estimators/models.hpp"
 #include "experiments/results/recorder.hpp"
 #include "experiments/analysis/statistics.hpp"
@@ -151,17 +151,24 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, b
   return t;
 }
 
-estimators::FilterContext context(const TrackingSpec& spec, const json& s, int scenario, int run,
-                                   bool tuning = false) {
-  estimators::FilterContext c;
+estimators::TrackSetup context(const TrackingSpec& spec, const json& s, int scenario, int run,
+                               bool tuning = false) {
+  estimators::TrackSetup c;
+  c.dt = s.at("dt");
   if (s.at("motion") == "bounce") {
     c.max_x = s.at("width").get<double>() - 1;
     c.max_y = s.at("height").get<double>() - 1;
   }
-  c.r = s.at("r");
+  c.measurement_std = s.at("r");
   c.seed = derive_seed(spec.seed, static_cast<std::uint64_t>(scenario), static_cast<std::uint64_t>(run),
                        tuning ? "tune filter" : "filter");
   return c;
+}
+
+bool declares(const PluginInfo& p, const std::string& key) {
+  for (const auto& spec : p.params)
+    if (spec.name == key) return true;
+  return false;
 }
 
 }  // namespace
@@ -181,11 +188,10 @@ std::vector<json> filter_list(const json& filters, const Location& at, const Plu
       input_error(fa.child("label"), "label \"" + label + "\" is used twice");
     json e = f["estimator"].is_string() ? json{{"type", f["estimator"]}} : f["estimator"];
     const json resolved = resolve_plugin("estimator", e, fa.child("estimator"), plugins.lookup());
-    const auto& names = estimators::filter_names();
-    if (std::find(names.begin(), names.end(), resolved["type"].get<std::string>()) == names.end())
+    if (plugins.estimators.make(resolved)->capabilities().needs_truth)
       input_error(fa.child("estimator").child("type"),
-                  "a study runs filters (kf, ekf, ukf, aukf, pf), not '" +
-                      resolved["type"].get<std::string>() + "'");
+                  "'" + resolved["type"].get<std::string>() +
+                      "' needs the true future; a study runs estimators on measurements");
     labels.push_back(label);
     given.push_back(e);
   }
@@ -201,6 +207,7 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
   const Location root{file, ""};
   TrackingSpec spec;
   spec.file = file;
+  spec.registry = &plugins.estimators;
   spec.source = doc;
   json top = doc;
   for (const char* k : {"scenarios", "filters"})
@@ -278,18 +285,28 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
       input_error(at.child("turn_min"), "turn_min is larger than turn_max");
     for (size_t f = 0; f < given.size(); ++f) {
       json e = given[f];
-      for (const auto& [k, v] : models.items())
-        if (!e.contains(k)) e[k] = v;
-      e["measurement"] = sc.truth["measurement"];
+      // The scenario's model keys go to every estimator that declares them.
+      const PluginInfo& info = *plugins.estimators.find(e["type"].get<std::string>());
+      auto give = [&](const std::string& k, const json& v, bool keep) {
+        if (declares(info, k) && !(keep && e.contains(k))) e[k] = v;
+      };
+      for (const auto& [k, v] : models.items()) give(k, v, true);
+      give("measurement", sc.truth["measurement"], false);
       if (sc.truth["measurement"] == "range_bearing") {
-        for (const char* k : {"range_std", "bearing_std", "sensor_x", "sensor_y"}) e[k] = sc.truth[k];
+        for (const char* k : {"range_std", "bearing_std", "sensor_x", "sensor_y"}) give(k, sc.truth[k], false);
       } else {
-        e["r"] = sc.truth["r"];
+        give("r", sc.truth["r"], false);
       }
       try {
         const json resolved =
             resolve_plugin("estimator", e, at.child("filter"), plugins.lookup());
-        (void)estimators::make_filter(resolved["type"], Params(resolved), context(spec, sc.truth, 0, 0));
+        auto est = plugins.estimators.make(resolved);
+        const bool positions = sc.truth["measurement"] == "position";
+        if (est->capabilities().position_measurements != positions)
+          throw InputError(at.child("measurement").text(),
+                           std::string("the estimator takes ") +
+                               (positions ? "range and bearing" : "positions only"));
+        (void)estimators::make_track(std::move(est), context(spec, sc.truth, 0, 0));
         sc.estimators.push_back(resolved);
         sc.not_applicable.emplace_back();
       } catch (const InputError& err) {
@@ -314,14 +331,13 @@ TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const j
   out.run = run;
   const Truth truth = simulate(spec, sc.truth, scenario, run, tuning);
   const double dt = sc.truth["dt"];
-  const std::string type = e["type"];
-  const Params params(e);
-  const estimators::FilterContext ctx = context(spec, sc.truth, scenario, run, tuning);
+  const estimators::TrackSetup ctx = context(spec, sc.truth, scenario, run, tuning);
   const int T = spec.steps;
+  auto make = [&] { return estimators::make_track(spec.registry->make(e), ctx); };
 
   // Pass 1: only the filter, timed.
   {
-    auto f = estimators::make_filter(type, params, ctx);
+    auto f = make();
     f->start(truth.z[0]);
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 1; k <= T; ++k) {
@@ -333,9 +349,11 @@ TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const j
   }
 
   // Pass 2: the same filter (same seed, same numbers), measured.
-  auto f = estimators::make_filter(type, params, ctx);
+  auto f = make();
   f->start(truth.z[0]);
-  const boost::math::chi_squared chi(4);
+  // NEES of (p, v), or of p alone for an estimator that reports positions only.
+  const int dof = f->estimate().dim >= 4 ? 4 : 2;
+  const boost::math::chi_squared chi(dof);
   const double lo = boost::math::quantile(chi, 0.025), hi = boost::math::quantile(chi, 0.975);
   double se = 0, nees = 0, in_band = 0, tail = 0;
   bool broken = false;
@@ -362,9 +380,15 @@ TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const j
       tail += d.head<2>().norm();
       ++tail_n;
     }
-    const estimators::Mat4 P = est.P.topLeftCorner<4, 4>();
-    Eigen::LLT<estimators::Mat4> llt(P);
-    const double e2 = llt.info() == Eigen::Success ? d.dot(llt.solve(d)) : std::nan("");
+    double e2 = std::nan("");
+    if (dof == 4) {
+      Eigen::LLT<estimators::Mat4> llt(est.P.topLeftCorner<4, 4>());
+      if (llt.info() == Eigen::Success) e2 = d.dot(llt.solve(d));
+    } else {
+      Eigen::LLT<Mat2> llt(est.P.topLeftCorner<2, 2>());
+      const Vec2 dp = d.head<2>();
+      if (llt.info() == Eigen::Success) e2 = dp.dot(llt.solve(dp));
+    }
     out.err2_by_step[size_t(k - 1)] = float(d.head<2>().squaredNorm());
     out.nees_by_step[size_t(k - 1)] = float(e2);
     if (k <= spec.burn_in) continue;
@@ -419,9 +443,12 @@ void tune_tracking(TrackingSpec& spec, int jobs) {
   std::vector<Job> cells;
   for (size_t s = 0; s < spec.scenarios.size(); ++s) {
     if (!spec.scenarios[s].tune) continue;
-    for (size_t f = 0; f < spec.filters.size(); ++f)
-      if (!spec.scenarios[s].estimators[f].is_null())
+    for (size_t f = 0; f < spec.filters.size(); ++f) {
+      // Estimators without a q (last_observation, a plugin's) run as given.
+      const json& e = spec.scenarios[s].estimators[f];
+      if (!e.is_null() && e.contains("q"))
         for (size_t q = 0; q < spec.tune_q.size(); ++q) cells.push_back({int(s), int(f), int(q)});
+    }
   }
   if (cells.empty()) return;
   const long long per = spec.tune_runs, total = static_cast<long long>(cells.size()) * per;

@@ -17,7 +17,10 @@
 // Measurements: position (std r) or range_bearing from (sensor_x, sensor_y).
 // Per run, after `burn_in` steps: position RMSE; k-step prediction RMSE for
 // k = 1, 5, 10 (predictions every `predict_every` steps); NEES of (p, v) and
-// the fraction of steps inside its two-sided 95 % chi-square band (4 dof);
+// the fraction of steps inside its two-sided 95 % chi-square band (4 dof;
+// 2 dof, of p alone, for an estimator whose tracks report positions only);
+// Any registered estimator runs, one track per run (estimators::make_track);
+// the scenario's model keys go to those estimators that declare them.
 // time per predict + update (a separate, identical pass with nothing else
 // timed); divergence (a non-finite estimate, or a mean position error over
 // the last 10 steps above divergence_error); filter faults.
@@ -58,11 +61,13 @@ struct TrackingSpec {
   std::string metric = "pred_rmse_10";  // the paired tests' metric: pred_rmse_10 or rmse
   std::vector<std::string> references;  // labels every ukf is compared with (paired tests)
   json source;
+  const Registry<estimators::Estimator>* registry = nullptr;  // builds the estimators of a run
 };
 
 /// Checks a study's "filters" list ({"label", "estimator"} objects; each
-/// estimator must be a filter and resolve on its own), appends the labels,
-/// and returns the estimator objects as given. Throws InputError.
+/// estimator, any registered one that does not need the truth, must resolve
+/// on its own), appends the labels, and returns the estimator objects as
+/// given. Throws InputError.
 std::vector<json> filter_list(const json& filters, const Location& at, const Plugins& plugins,
                               std::vector<std::string>& labels);
 

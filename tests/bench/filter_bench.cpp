@@ -13,7 +13,12 @@
 // BM_EkfRangeBearing
 // BM_Aukf                    : adaptive UKF, cv + position (adapts Q and R)
 // BM_Pf/N                    : bootstrap particle filter, N particles
-// BM_UkfThroughFilter        : the UKF through the run-time Filter interface
+// BM_PfForecast/N/sampled    : one obstacle's forecast (H = 5 ticks, the paper's
+//                              horizon) by the pf bank with N particles, cv_bounce on
+//                              a 50 x 50 grid, as a trial asks for it each tick:
+//                              sampled = 1 draws the process noise (the old forecast),
+//                              0 the closed-form moments (the default)
+// BM_UkfThroughFilter        : the UKF through the run-time Track interface
 //                              (one virtual call per step), as `track` runs it
 // The typed kernels are the same code the estimator banks run per obstacle.
 #include <benchmark/benchmark.h>
@@ -23,7 +28,7 @@
 #include <boost/random/normal_distribution.hpp>
 
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "estimators/filters.hpp"
 #include "experiments/spec/plugins.hpp"
 
@@ -118,12 +123,32 @@ void BM_Pf(benchmark::State& state) {
 }
 BENCHMARK(BM_Pf)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
+void BM_PfForecast(benchmark::State& state) {
+  static experiments::Plugins plugins;
+  if (plugins.estimators.plugins().empty()) experiments::register_builtin(plugins);
+  const json given = {{"type", "pf"},
+                      {"particles", state.range(0)},
+                      {"forecast", state.range(1) ? "sampled" : "moments"}};
+  auto bank = plugins.estimators.make(resolve_plugin("estimator", given, Location{"bench", ""}, plugins.lookup()));
+  bank->reset({50, 50, 1, 1.0, 0.3});
+  const auto& z = data().position;
+  for (int t = 0; t < 30; ++t)  // a settled track, away from the walls
+    bank->step(t, std::vector<Measurement>{{0, Vec2(z[size_t(t)].x() - 5.0, z[size_t(t)].y())}}, nullptr);
+  Forecast f;
+  for (auto _ : state) {
+    bank->forecast(5, f);
+    benchmark::DoNotOptimize(f.mean(5, 0));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_PfForecast)->Args({500, 0})->Args({500, 1})->Unit(benchmark::kMicrosecond);
+
 void BM_UkfThroughFilter(benchmark::State& state) {
   static experiments::Plugins plugins;
   if (plugins.estimators.plugins().empty()) experiments::register_builtin(plugins);
   const json resolved = resolve_plugin("estimator", json{{"type", "ukf"}, {"motion", "cv"}, {"r", 0.3}},
                                        Location{"bench", ""}, plugins.lookup());
-  auto f = make_filter("ukf", Params(resolved), FilterContext{});
+  auto f = make_track(plugins.estimators.make(resolved), TrackSetup{});
   const auto& z = data().position;
   f->start(z[0]);
   size_t k = 1;

@@ -1,4 +1,4 @@
-# tests/estimators
-foresight_add_test(test_estimators sigma_points_test.cpp ukf_test.cpp nees_test.cpp
-                   contract_test.cpp filters_test.cpp stress_test.cpp wall_test.cpp
+# tests/estimators: every *_test.cpp here (a new estimator's test needs no edit).
+file(GLOB foresight_estimator_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foresight_add_test(test_estimators ${foresight_estimator_tests}
                    LIBS foresight::estimators foresight::worlds)

@@ -13,8 +13,10 @@
 #include <string>
 #include <vector>
 
+#include <boost/random/normal_distribution.hpp>
 #include <gtest/gtest.h>
 
+#include "core/error.hpp"
 #include "core/random.hpp"
 #include "estimators/estimator.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
@@ -37,7 +39,7 @@ std::vector<std::string> registered_names() {
 
 TEST(EstimatorRegistry, RegistersTheKnownEstimators) {
   const auto names = registered_names();
-  for (const char* n : {"ukf", "last_observation", "oracle"})
+  for (const char* n : {"kf", "ekf", "ukf", "aukf", "pf", "imm", "last_observation", "oracle"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
 }
 
@@ -109,6 +111,8 @@ class EstimatorContract : public ::testing::TestWithParam<std::string> {
       }
   }
 
+  // Finite SPSD Gaussians; a mixture's weights are positive and sum to 1,
+  // its terms are finite SPSD and its moments are mean(k, i), cov(k, i).
   void expect_well_formed(const Forecast& f, int count, int horizon) {
     ASSERT_EQ(f.count(), count);
     ASSERT_EQ(f.horizon(), horizon);
@@ -118,6 +122,28 @@ class EstimatorContract : public ::testing::TestWithParam<std::string> {
         EXPECT_TRUE(finite(f.mean(k, i))) << "obstacle " << i << " tick +" << k;
         EXPECT_TRUE(finite(f.cov(k, i))) << "obstacle " << i << " tick +" << k;
         EXPECT_TRUE(spsd(f.cov(k, i))) << "obstacle " << i << " tick +" << k;
+        const int n = f.components(k, i);
+        ASSERT_GE(n, 1);
+        ASSERT_LE(n, f.max_components());
+        if (n == 1) continue;
+        double sum = 0;
+        Vec2 m = Vec2::Zero();
+        for (int j = 0; j < n; ++j) {
+          EXPECT_GE(f.weight(k, i, j), 0.0);
+          EXPECT_TRUE(finite(f.mean(k, i, j)) && finite(f.cov(k, i, j)));
+          EXPECT_TRUE(spsd(f.cov(k, i, j))) << "obstacle " << i << " tick +" << k << " term " << j;
+          sum += f.weight(k, i, j);
+          m += f.weight(k, i, j) * f.mean(k, i, j);
+        }
+        EXPECT_NEAR(sum, 1.0, 1e-12);
+        Mat2 c = Mat2::Zero();
+        for (int j = 0; j < n; ++j) {
+          const Vec2 d = f.mean(k, i, j) - m;
+          c += f.weight(k, i, j) * (f.cov(k, i, j) + d * d.transpose());
+        }
+        const double tol = 1e-9 * (1.0 + f.cov(k, i).cwiseAbs().maxCoeff());
+        EXPECT_LT((m - f.mean(k, i)).cwiseAbs().maxCoeff(), tol) << "obstacle " << i << " tick +" << k;
+        EXPECT_LT((c - f.cov(k, i)).cwiseAbs().maxCoeff(), tol) << "obstacle " << i << " tick +" << k;
       }
     }
   }
@@ -284,6 +310,69 @@ TEST_P(EstimatorContract, EmptyMeasurementListsAreFine) {
     for (int i = 0; i < kCount - 2; ++i) EXPECT_TRUE(f.valid(i)) << "track " << i << " was lost";
   }
   EXPECT_EQ(a_->status().rejected, 0);
+}
+
+// A tick's measurements given in two steps at that tick are the same as one
+// step with all of them (the contract of step(), estimator.hpp).
+TEST_P(EstimatorContract, ASecondStepAtTheSameTickAddsMeasurements) {
+  auto b = make();
+  a_->reset(setup());
+  b->reset(setup());
+  for (int k = 0; k < 5; ++k, ++tick_) {
+    if (tick_ > 0) world_->step();
+    const auto z = measure();
+    step(*b, tick_, z);
+    const size_t half = z.size() / 2;
+    step(*a_, tick_, std::vector<Measurement>(z.begin(), z.begin() + static_cast<long>(half)));
+    step(*a_, tick_, std::vector<Measurement>(z.begin() + static_cast<long>(half), z.end()));
+  }
+  Forecast fa, fb;
+  a_->forecast(kMaxHorizon, fa);
+  b->forecast(kMaxHorizon, fb);
+  expect_same(fa, fb);
+}
+
+// Every estimator that runs on measurements alone runs as one track
+// (make_track: its own single-track filter, or its bank ticking by dt).
+TEST_P(EstimatorContract, RunsAsOneTrack) {
+  if (needs_truth_) {
+    EXPECT_THROW(make_track(make(), TrackSetup{}), InputError);
+    return;
+  }
+  TrackSetup s;
+  s.max_x = kW - 1;
+  s.max_y = kH - 1;
+  s.measurement_std = kNoise;
+  auto t = make_track(make(), s);
+  ASSERT_FALSE(t->started());
+  EXPECT_EQ(t->start(Vec2(std::nan(""), 1.0)), Outcome::rejected);
+  EXPECT_FALSE(t->started());
+  const Vec2 p0(5.0, 6.0), v(0.5, 0.0);
+  EXPECT_EQ(t->start(p0), Outcome::ok);
+  EXPECT_TRUE(t->started());
+  Rng rng = make_rng(3);
+  boost::random::normal_distribution<double> n01(0.0, 1.0);
+  for (int k = 1; k <= 20; ++k) {
+    EXPECT_NE(t->predict(1.0), Outcome::rejected);
+    EXPECT_NE(t->update(p0 + k * v + kNoise * Vec2(n01(rng), n01(rng))), Outcome::rejected);
+  }
+  EXPECT_EQ(t->update(Vec2(std::nan(""), 0.0)), Outcome::rejected);
+  const TrackEstimate e = t->estimate();
+  ASSERT_GE(e.dim, 2);
+  EXPECT_TRUE(e.x.head(e.dim).allFinite());
+  EXPECT_LT((e.x.head<2>() - (p0 + 20 * v)).norm(), 1.5);
+  EXPECT_EQ(e.dim >= 4, make()->capabilities().full_state);
+  Vec2 means[3];
+  Mat2 covs[3];
+  t->predict_positions(3, 1.0, means, covs);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(finite(means[k]) && finite(covs[k]));
+    EXPECT_TRUE(spsd(covs[k]));
+  }
+  // Predictions come from a copy: the estimate is unchanged.
+  const TrackEstimate again = t->estimate();
+  EXPECT_EQ(again.x, e.x);
+  EXPECT_EQ(again.P, e.P);
 }
 
 TEST_P(EstimatorContract, NoObstacles) {

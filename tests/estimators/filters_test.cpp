@@ -22,7 +22,6 @@
 
 #include "core/error.hpp"
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
 #include "estimators/filters.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 
@@ -34,10 +33,9 @@ double max_abs(const Eigen::MatrixBase<Derived>& a) {
   return a.cwiseAbs().maxCoeff();
 }
 
-std::unique_ptr<Filter> filter(const json& given, const FilterContext& c = {}) {
+std::unique_ptr<Track> filter(const json& given, const TrackSetup& c = {}) {
   testing::EstimatorPlugins plugins;
-  const json resolved = plugins.resolve(given);
-  return make_filter(resolved.at("type").get<std::string>(), Params(resolved), c);
+  return plugins.track(given, c);
 }
 
 // ---- kf: a two-step example worked by hand -------------------------------
@@ -94,7 +92,7 @@ TEST_P(EqualsKf, EkfAndUkfFollowTheKalmanFilter) {
   json ekf = base, kf = base;
   ekf["type"] = "ekf";
   kf["type"] = "kf";
-  std::vector<std::unique_ptr<Filter>> fs;
+  std::vector<std::unique_ptr<Track>> fs;
   fs.push_back(filter(kf));
   fs.push_back(filter(ekf));
   fs.push_back(filter(ukf));
@@ -170,7 +168,7 @@ TEST(Aukf, LearnsAnUnderstatedMeasurementNoise) {
   for (int k = 1; k <= 400; ++k) {
     const Vec4 truth(0.5 * k, 0.2 * k, 0.5, 0.2);
     const Vec2 zk = truth.head<2>() + Vec2(n01(rng), n01(rng));
-    for (Filter* f : {a.get(), u.get()}) {
+    for (Track* f : {a.get(), u.get()}) {
       f->predict(1.0);
       f->update(zk);
     }
@@ -330,7 +328,7 @@ double rmse(const json& given, const std::vector<LinearRun>& runs) {
   double sum = 0;
   long n = 0;
   for (size_t r = 0; r < runs.size(); ++r) {
-    FilterContext c;
+    TrackSetup c;
     c.seed = derive_seed(7, 0, r, "pf");
     auto f = filter(given, c);
     f->start(runs[r].z[0]);
@@ -408,8 +406,9 @@ class RangeBearingWrap : public ::testing::TestWithParam<std::string> {};
 TEST_P(RangeBearingWrap, CrossingThePiLineStaysFiniteAndClose) {
   // Sensor at the origin; the target moves down along x = -10 from y = 4 to
   // y = -4, so its bearing passes from about +158 to -158 degrees through pi.
-  json given = {{"type", GetParam()}, {"motion", "cv"}, {"measurement", "range_bearing"},
-                {"range_std", 0.05}, {"bearing_std", 0.005}, {"q", 0.01}};
+  json given = testing::EstimatorPlugins().declared(
+      GetParam(), {{"motion", "cv"}, {"measurement", "range_bearing"}, {"range_std", 0.05},
+                   {"bearing_std", 0.005}, {"q", 0.01}});
   if (GetParam() == "pf") given["particles"] = 2000;
   auto f = filter(given);
   RangeBearingMeasurement rb;
@@ -445,8 +444,10 @@ TEST_P(RangeBearingWrap, CrossingThePiLineStaysFiniteAndClose) {
   EXPECT_LT((f->estimate().x.segment<2>(2) - Vec2(0.0, -0.2)).norm(), 0.1);
 }
 
+// Every registered filter that takes range and bearing.
 INSTANTIATE_TEST_SUITE_P(Filters, RangeBearingWrap,
-                         ::testing::Values("ekf", "ukf", "aukf", "pf"));
+                         ::testing::ValuesIn(testing::EstimatorPlugins().filters_accepting(
+                             {{"motion", "cv"}, {"measurement", "range_bearing"}})));
 
 TEST(RangeBearing, ResidualsAndMeansAreAngles) {
   RangeBearingMeasurement rb;
@@ -468,7 +469,7 @@ class EveryFilter : public ::testing::TestWithParam<std::string> {};
 // A large gap in time (dt from the data): the prediction over the gap keeps
 // the covariance definite and finite, and the track recovers afterwards.
 TEST_P(EveryFilter, SurvivesALargeGapInTime) {
-  json given = {{"type", GetParam()}, {"motion", "cv"}, {"q", 0.01}, {"r", 0.3}};
+  json given = testing::EstimatorPlugins().declared(GetParam(), {{"motion", "cv"}, {"q", 0.01}, {"r", 0.3}});
   if (GetParam() == "pf") given["particles"] = 2000;
   auto f = filter(given);
   Rng rng = make_rng(13);
@@ -489,7 +490,7 @@ TEST_P(EveryFilter, SurvivesALargeGapInTime) {
 }
 
 TEST_P(EveryFilter, RejectsNonFiniteMeasurementsAndKeepsItsBelief) {
-  auto f = filter(json{{"type", GetParam()}, {"motion", "cv"}});
+  auto f = filter(testing::EstimatorPlugins().declared(GetParam(), {{"motion", "cv"}}));
   f->start(Vec2(1.0, 1.0));
   f->predict(1.0);
   const TrackEstimate before = f->estimate();
@@ -499,8 +500,7 @@ TEST_P(EveryFilter, RejectsNonFiniteMeasurementsAndKeepsItsBelief) {
   EXPECT_EQ(f->estimate().P, before.P);
 }
 
-INSTANTIATE_TEST_SUITE_P(Filters, EveryFilter,
-                         ::testing::Values("kf", "ekf", "ukf", "aukf", "pf"));
+INSTANTIATE_TEST_SUITE_P(Filters, EveryFilter, ::testing::ValuesIn(testing::registered_filters()));
 
 // ---- combinations that cannot work are refused -----------------------------
 
@@ -521,7 +521,7 @@ TEST(Refusal, KfNeedsLinearModels) {
 
 TEST(Refusal, CvBounceNeedsWalls) {
   EXPECT_THROW(filter(json{{"type", "ukf"}, {"motion", "cv_bounce"}}), InputError);
-  FilterContext c;
+  TrackSetup c;
   c.max_x = 9;
   c.max_y = 9;
   EXPECT_NO_THROW(filter(json{{"type", "ukf"}, {"motion", "cv_bounce"}}, c));
@@ -570,7 +570,10 @@ TEST_P(TurnTracking, CtBeatsCvOnATurn) {
   EXPECT_LT(ct, 0.6 * cv) << "ct " << ct << " cv " << cv;
 }
 
-INSTANTIATE_TEST_SUITE_P(Filters, TurnTracking, ::testing::Values("ekf", "ukf", "pf"));
+// Every registered filter with a choice between the ct and cv motion models.
+INSTANTIATE_TEST_SUITE_P(Filters, TurnTracking,
+                         ::testing::ValuesIn(testing::EstimatorPlugins().filters_accepting(
+                             {{"motion", "ct"}})));
 
 }  // namespace
 }  // namespace foresight::estimators

@@ -28,7 +28,8 @@
 #include <gtest/gtest.h>
 
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
+#include "estimators/models.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 #include "tests/worlds/plugins_fixture.hpp"
 #include "worlds/world.hpp"
@@ -90,10 +91,10 @@ NeesStats run_nees(worlds::World& world, const worlds::Sensor& sensor, Rng& sens
   const int W = world.grid().width(), H = world.grid().height();
   bank->reset({W, H, M, 1.0, sensor.noise_std()});
   // The shadow filters: the same filter, one track each, through the single-track interface.
-  const FilterContext ctx{double(W - 1), double(H - 1), sensor.noise_std(), 1};
-  std::vector<std::unique_ptr<Filter>> b;
-  for (int i = 0; i < M; ++i)
-    b.push_back(make_filter(resolved.at("type").get<std::string>(), Params(resolved), ctx));
+  const TrackSetup ctx{.dt = 1.0, .measurement_std = sensor.noise_std(), .max_x = double(W - 1),
+                       .max_y = double(H - 1), .seed = 1};
+  std::vector<std::unique_ptr<Track>> b;
+  for (int i = 0; i < M; ++i) b.push_back(make_track(plugins.estimators.make(resolved), ctx));
   std::vector<int> last(static_cast<size_t>(M), -1);
   std::vector<int> bounced(static_cast<size_t>(M), std::numeric_limits<int>::min() / 2);
   NeesStats st;

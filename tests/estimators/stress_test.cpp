@@ -1,5 +1,5 @@
-// Numerical stress for every filter (kf, ekf, ukf, aukf, pf): seeded runs of
-// a million steps per filter in total through the Filter interface, cycling
+// Numerical stress for every registered filter (kf, ekf, ukf, aukf, pf, ...): seeded runs of
+// a million steps per filter in total through the Track interface, cycling
 // through troubles between stretches of good data:
 //   outliers of 10 and 1000 sigma, dropouts (NaN measurements, then no
 //   measurement at all), time gaps (dt = 1e-6 for 100 steps, one dt = 1e3),
@@ -27,7 +27,8 @@
 #include <gtest/gtest.h>
 
 #include "core/random.hpp"
-#include "estimators/filter.hpp"
+#include "core/error.hpp"
+#include "estimators/estimator.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 
 #include "tests/sanitizer.hpp"
@@ -73,14 +74,15 @@ struct Counts {
 // turning back every 400 steps so that it stays near the sensor at (0, 0).
 void stress(const std::string& type, const StressConfig& c, long long steps, Counts& n) {
   testing::EstimatorPlugins plugins;
-  json given = c.params;
-  given["type"] = type;
-  given["motion"] = "cv";
+  json keys = c.params;
+  keys["motion"] = "cv";
+  json given = plugins.declared(type, keys);
   if (type == "pf") given["particles"] = 32;
-  FilterContext ctx;
+  TrackSetup ctx;
+  ctx.dt = 0.1;
   ctx.seed = 11;
   const json resolved = plugins.resolve(given);
-  auto f = make_filter(type, Params(resolved), ctx);
+  auto f = make_track(plugins.estimators.make(resolved), ctx);
 
   Rng rng = make_rng(derive_seed(7, 0, 0, type + "/" + c.name));
   boost::random::normal_distribution<double> normal(0.0, 1.0);
@@ -160,13 +162,21 @@ void stress(const std::string& type, const StressConfig& c, long long steps, Cou
   }
 }
 
-class FilterStress : public ::testing::TestWithParam<const char*> {};
+class FilterStress : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(FilterStress, MillionStepsStayFiniteAndRecover) {
   const std::string type = GetParam();
   std::vector<const StressConfig*> configs;
-  for (const auto& c : kConfigs)
-    if (!(c.range_bearing && type == "kf")) configs.push_back(&c);  // the kf needs a linear h
+  testing::EstimatorPlugins plugins;
+  for (const auto& c : kConfigs) {  // only what the filter accepts (the kf needs a linear h)
+    json keys = c.params;
+    keys["motion"] = "cv";
+    try {
+      (void)plugins.resolve(plugins.declared(type, keys));
+      configs.push_back(&c);
+    } catch (const InputError&) {
+    }
+  }
   Counts n;
   for (const auto* c : configs) {
     Counts one;
@@ -183,8 +193,8 @@ TEST_P(FilterStress, MillionStepsStayFiniteAndRecover) {
   EXPECT_GT(n.checks, 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Filters, FilterStress, ::testing::Values("kf", "ekf", "ukf", "aukf", "pf"),
-                         [](const auto& info) { return std::string(info.param); });
+INSTANTIATE_TEST_SUITE_P(Filters, FilterStress, ::testing::ValuesIn(testing::registered_filters()),
+                         [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace foresight::estimators

@@ -22,20 +22,20 @@
 
 #include <gtest/gtest.h>
 
-#include "estimators/filter.hpp"
+#include "estimators/estimator.hpp"
 #include "tests/estimators/estimator_plugins.hpp"
 
 namespace foresight::estimators {
 namespace {
 
-std::unique_ptr<Filter> ukf_at_wall(double alpha) {
+std::unique_ptr<Track> ukf_at_wall(double alpha) {
   testing::EstimatorPlugins plugins;
-  const json resolved = plugins.resolve(json{{"type", "ukf"}, {"motion", "cv_bounce"}, {"alpha", alpha},
-                                             {"q", 0.0}, {"r", 0.05}, {"v0", 1.0}});
-  FilterContext c;
+  TrackSetup c;
   c.max_x = c.max_y = 49.0;
-  auto f = make_filter("ukf", Params(resolved), c);
-  f->start(Vec2(49.0 - 0.1, 25.0));
+  auto f = make_track(plugins.make(json{{"type", "ukf"}, {"motion", "cv_bounce"}, {"alpha", alpha},
+                                        {"q", 0.0}, {"r", 0.05}, {"v0", 1.0}}),
+                      c);
+  EXPECT_EQ(f->start(Vec2(49.0 - 0.1, 25.0)), Outcome::ok);
   return f;
 }
 
@@ -58,9 +58,12 @@ TEST(WallPathology, NegativeWeightsAmplifyTheReflectionKink) {
 
 TEST(RangeBearingInTrials, TheBankUsesTheSensorsStation) {
   testing::EstimatorPlugins plugins;
-  for (const char* type : {"ekf", "ukf", "pf"}) {
+  // Every registered filter that takes range and bearing (ekf, ukf, aukf, pf, imm, ...).
+  const auto types = plugins.filters_accepting(json{{"measurement", "range_bearing"}});
+  EXPECT_GE(types.size(), 5u);
+  for (const std::string& type : types) {
     SCOPED_TRACE(type);
-    auto e = plugins.make(json{{"type", type}, {"motion", "cv"}, {"measurement", "range_bearing"}});
+    auto e = plugins.make(plugins.declared(type, json{{"motion", "cv"}, {"measurement", "range_bearing"}}));
     EXPECT_TRUE(e->capabilities().range_bearing_measurements);
     EXPECT_FALSE(e->capabilities().position_measurements);
     EstimatorSetup s;

@@ -84,7 +84,7 @@ TEST(TrackingStudy, BadFilesExitTwo) {
   const auto dir = fresh_dir("tracking-bad");
   const std::string f = source("tests/data/tracking_small.json");
   for (const auto& [set, expected] :
-       {std::pair{"/filters/0/estimator=oracle", "/filters/0/estimator/type: a study runs filters"},
+       {std::pair{"/filters/0/estimator=oracle", "/filters/0/estimator/type: 'oracle' needs the true future"},
         std::pair{"/scenarios/0/filter/alpha=1", "/scenarios/0/filter/alpha: unknown filter model key"},
         std::pair{"/scenarios/1/motoin=cv", "/scenarios/1/motoin: unknown key 'motoin'"},
         std::pair{"/burn_in=35", "/burn_in: burn_in must leave"}}) {

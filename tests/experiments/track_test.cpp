@@ -37,6 +37,34 @@ TEST(Track, KnownAnswerOfTheKalmanFilter) {
   EXPECT_NE(r.err.find("3 rows, 1 ids, kf (cv, position)"), std::string::npos) << r.err;
 }
 
+// Any registered estimator runs: one without a single-track filter of its
+// own (last_observation) runs as a bank of one ticking by the data's step,
+// and reports positions only (empty velocity columns); the imm reports its
+// whole state.
+TEST(Track, AnyRegisteredEstimator) {
+  const auto dir = fresh_dir("track-any");
+  const auto csv = write(dir, "m.csv", "t,id,x,y\n0,a,1,2\n0.5,a,1.5,2\n1,a,2,2\n");
+  auto r = run_cli("track --estimator last_observation --measurements '" + csv.string() + "' --predict 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("\n1,a,2,2,,,0.09,0.09,2,2,2,2\n"), std::string::npos) << r.out;
+  r = run_cli("track --estimator imm --measurements '" + csv.string() + "' --predict 1", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("3 rows, 1 ids, imm (position)"), std::string::npos) << r.err;
+}
+
+// --seed sets the tracks' streams: the same seed repeats, another differs.
+TEST(Track, SeedSetsTheStreams) {
+  const auto dir = fresh_dir("track-seed");
+  const auto csv = write(dir, "m.csv", "t,id,x,y\n0,a,1,2\n1,a,1.5,2\n2,a,2,2.1\n3,a,2.4,2\n");
+  const std::string cmd = "track --estimator pf --set particles=50 --measurements '" + csv.string() + "'";
+  const auto a = run_cli(cmd + " --seed 5", dir), b = run_cli(cmd + " --seed 5", dir),
+             c = run_cli(cmd + " --seed 6", dir), d = run_cli(cmd, dir), e = run_cli(cmd + " --seed 1", dir);
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_EQ(a.out, b.out);
+  EXPECT_NE(a.out, c.out);
+  EXPECT_EQ(d.out, e.out);  // the default is 1
+}
+
 TEST(Track, OneFilterPerIdColumnsInAnyOrderAndFixedDt) {
   const auto dir = fresh_dir("track-ids");
   // Columns reordered, an extra column, CRLF, a comment and a blank line.
@@ -120,7 +148,7 @@ TEST(Track, BadOptionsExitTwo) {
   for (const auto& [args, expected] :
        {std::pair{"track --estimator ukf" + m + " --set q=abc", "/q: expected a number"},
         std::pair{"track --estimator ukf" + m + " --set motion=cv_bounce", "cv_bounce needs the walls"},
-        std::pair{"track --estimator oracle" + m, "'oracle' is not a filter"},
+        std::pair{"track --estimator oracle" + m, "needs the true future"},
         std::pair{"track --estimator kf" + m + " --set motion=ct", "the kf needs a linear motion model"},
         std::pair{"track --estimator ukf" + m + " --sensor 1", "--sensor: expected X,Y"},
         std::pair{"track --measurements '" + csv.string() + "'", "missing --estimator"},
