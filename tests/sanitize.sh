@@ -28,13 +28,15 @@ export ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
 (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS")
 
 # Short fuzz runs; new inputs go to a scratch corpus, the checked-in one is read only.
+# A fixed -seed makes the mutations the same on every run: only how far a run
+# gets in its time differs between machines. FUZZ_SEED=0 draws a new seed.
 for target in experiment movingai_map scenario ros_map measurements merge report; do
   work="$BUILD_DIR/fuzz-corpus/$target"
   max_len=4096
   case $target in merge | report) max_len=32768 ;; esac  # their seeds: a database, a summary and an episode
   mkdir -p "$work"
   echo "fuzz: $target for ${FUZZ_SECONDS}s" >&2
-  "$BUILD_DIR/fuzz/fuzz_$target" -max_total_time="$FUZZ_SECONDS" -rss_limit_mb=2048 -timeout=30 \
+  "$BUILD_DIR/fuzz/fuzz_$target" -seed="${FUZZ_SEED:-1}" -max_total_time="$FUZZ_SECONDS" -rss_limit_mb=2048 -timeout=30 \
     -max_len="$max_len" -print_final_stats=1 -artifact_prefix="$BUILD_DIR/fuzz-$target-" \
     "$work" "tests/fuzz/corpus/$target" 2>"$BUILD_DIR/fuzz-$target.log" || {
     tail -40 "$BUILD_DIR/fuzz-$target.log" >&2

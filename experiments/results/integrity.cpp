@@ -23,9 +23,33 @@ struct Query {
   ~Query() { sqlite3_finalize(st); }
 };
 
+// A failed call while reading a database made elsewhere: a generic error
+// there ("unsupported file format", "malformed database schema", a type
+// mismatch) is the file's, so it is an input error; running out of memory
+// stays internal.
+[[noreturn]] void read_failure(sqlite3* db, int rc, const std::string& path, const std::string& what) {
+  const int primary = rc & 0xff;
+  if (primary == SQLITE_ERROR || primary == SQLITE_SCHEMA || primary == SQLITE_FORMAT || primary == SQLITE_MISMATCH ||
+      primary == SQLITE_RANGE || primary == SQLITE_CONSTRAINT || primary == SQLITE_TOOBIG)
+    throw InputError(path, "damaged or unsupported: " + std::string(db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)) +
+                               " (" + what + ")");
+  sqlite_failure(db, rc, path, what);
+}
+
 void open_read_only(Conn& c, const std::string& path) {
   const int rc = sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr);
-  if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "cannot open the results database");
+  if (rc != SQLITE_OK) read_failure(c.db, rc, path, "cannot open the results database");
+}
+
+// An integer that SQLite printed as text; anything else means a damaged table.
+long long integer(const std::string& v, const std::string& path, const char* what) {
+  try {
+    size_t used = 0;
+    const long long n = std::stoll(v, &used);
+    if (used == v.size()) return n;
+  } catch (const std::logic_error&) {
+  }
+  throw InputError(path, std::string("damaged: ") + what + " is not an integer ('" + v.substr(0, 40) + "')");
 }
 
 std::string text(sqlite3_stmt* st, int c) {
@@ -93,13 +117,13 @@ void check_integrity(const std::string& path) {
     int rc = sqlite3_prepare_v2(c.db, "PRAGMA quick_check(5)", -1, &q.st, nullptr);
     if ((rc & 0xff) == SQLITE_NOTADB)
       throw InputError(path, std::string("not a foresight results database (") + sqlite3_errmsg(c.db) + ")");
-    if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "quick_check");
+    if (rc != SQLITE_OK) read_failure(c.db, rc, path, "quick_check");
     std::string problems;
     while ((rc = sqlite3_step(q.st)) == SQLITE_ROW) {
       const std::string line = text(q.st, 0);
       if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
     }
-    if (rc != SQLITE_DONE) sqlite_failure(c.db, rc, path, "quick_check");
+    if (rc != SQLITE_DONE) read_failure(c.db, rc, path, "quick_check");
     if (!problems.empty()) throw InputError(path, "damaged: " + excerpt(problems, 200));
   }
   for (const char* t : {"experiment", "configs", "methods", "trials"})
@@ -110,9 +134,9 @@ void check_integrity(const std::string& path) {
   auto one = [&](const char* sql) {
     Query q;
     const int rc = sqlite3_prepare_v2(c.db, sql, -1, &q.st, nullptr);
-    if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "reading the tables");
+    if (rc != SQLITE_OK) read_failure(c.db, rc, path, "reading the tables");
     const int s = sqlite3_step(q.st);
-    if (s != SQLITE_ROW && s != SQLITE_DONE) sqlite_failure(c.db, s, path, "reading the tables");
+    if (s != SQLITE_ROW && s != SQLITE_DONE) read_failure(c.db, s, path, "reading the tables");
     std::vector<std::string> row;
     if (s == SQLITE_ROW)
       for (int k = 0; k < sqlite3_column_count(q.st); ++k) row.push_back(text(q.st, k));
@@ -124,9 +148,9 @@ void check_integrity(const std::string& path) {
                                dup[2] + ") twice");
   const auto cfg = one("SELECT COUNT(*), COUNT(DISTINCT config), IFNULL(MIN(config), 0), IFNULL(MAX(config), -1) FROM configs");
   const auto met = one("SELECT COUNT(*), COUNT(DISTINCT method), IFNULL(MIN(method), 0), IFNULL(MAX(method), -1) FROM methods");
-  if (cfg[0] != cfg[1] || cfg[2] != "0" || std::stoll(cfg[3]) + 1 != std::stoll(cfg[0]))
+  if (cfg[0] != cfg[1] || cfg[2] != "0" || integer(cfg[3], path, "MAX(config)") + 1 != integer(cfg[0], path, "the configs count"))
     throw InputError(path, "damaged: the configs table is not numbered 0 .. n-1 (" + cfg[0] + " rows)");
-  if (met[0] != met[1] || met[2] != "0" || std::stoll(met[3]) + 1 != std::stoll(met[0]))
+  if (met[0] != met[1] || met[2] != "0" || integer(met[3], path, "MAX(method)") + 1 != integer(met[0], path, "the methods count"))
     throw InputError(path, "damaged: the methods table is not numbered 0 .. n-1 (" + met[0] + " rows)");
   const auto exp = one("SELECT COUNT(*), IFNULL(MAX(trials), 0) FROM experiment");
   if (exp[0] != "1") throw InputError(path, "damaged: the experiment table holds " + exp[0] + " rows, not 1");
@@ -136,13 +160,13 @@ void check_integrity(const std::string& path) {
                               "typeof(trial) != 'integer' OR typeof(method) != 'integer' OR config < 0 OR config >= ? "
                               "OR trial < 0 OR trial >= ? OR method < 0 OR method >= ? LIMIT 1",
                               -1, &q.st, nullptr);
-  if (rc != SQLITE_OK) sqlite_failure(c.db, rc, path, "reading the trials");
-  sqlite3_bind_int64(q.st, 1, std::stoll(cfg[0]));
-  sqlite3_bind_int64(q.st, 2, std::stoll(exp[1]));
-  sqlite3_bind_int64(q.st, 3, std::stoll(met[0]));
+  if (rc != SQLITE_OK) read_failure(c.db, rc, path, "reading the trials");
+  sqlite3_bind_int64(q.st, 1, integer(cfg[0], path, "the configs count"));
+  sqlite3_bind_int64(q.st, 2, integer(exp[1], path, "the experiment's trials"));
+  sqlite3_bind_int64(q.st, 3, integer(met[0], path, "the methods count"));
   rc = sqlite3_step(q.st);
   if (rc == SQLITE_ROW) throw InputError(path, "damaged: a row outside the experiment's plan " + key_text(q.st));
-  if (rc != SQLITE_DONE) sqlite_failure(c.db, rc, path, "reading the trials");
+  if (rc != SQLITE_DONE) read_failure(c.db, rc, path, "reading the trials");
 }
 
 void check_versions(const std::string& path) {

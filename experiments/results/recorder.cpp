@@ -403,7 +403,7 @@ std::vector<TrialResult> read_trials(const std::string& path) {
     const void* blob = sqlite3_column_blob(st, k);
     const int bytes = sqlite3_column_bytes(st, k++);
     r.plan_times_ms.resize(static_cast<size_t>(bytes) / sizeof(float));
-    if (bytes > 0) std::memcpy(r.plan_times_ms.data(), blob, r.plan_times_ms.size() * sizeof(float));
+    if (!r.plan_times_ms.empty() && blob) std::memcpy(r.plan_times_ms.data(), blob, r.plan_times_ms.size() * sizeof(float));
     // Columns added later (absent from older databases: filter time = the estimation time).
     if (sqlite3_column_count(st) > k + 6) {
       r.filter_time_ms = real();
