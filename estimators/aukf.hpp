@@ -24,6 +24,16 @@
 //                       not where the filter thinks (a gap in time, a
 //                       manoeuvre): the track restarts at the measurement, as
 //                       at track start, with Q0 and R0 (a fault).
+//   bias test           white innovations average out; a filter that lags its
+//                       target (R grown to explain its own model error, Q
+//                       shrunk, the gain gone: the joint adaptation's known
+//                       failure) has innovations of one sign. Their
+//                       exponential mean m (weight 0.1, ~10 updates) has
+//                       covariance S 0.1 / 1.9 when white (S = H P H^T + R);
+//                       m^T (S 0.1 / 1.9)^-1 m beyond the same 27.63 gate, 10
+//                       or more updates after a (re)start: the track restarts
+//                       as above (a fault). Without it 469 of 4 770 stress
+//                       recovery checks failed, errors ~10 units with P ~0.03.
 // The adapted Q is a per-step matrix for the length of the first step; a
 // step of another length (beyond 0.1 %: a gap in the data) is predicted with
 // the model's Q(dt) and does not adapt Q.
@@ -52,6 +62,8 @@ struct AdaptiveBelief {
   double step = 0.0;         // the step length Q was adapted for (the first prediction's)
   bool step_matches = true;  // the last prediction had that length
   int violations = 0;        // gated updates in a row
+  Vec2d bias = Vec2d::Zero();  // exponential mean of the innovations (bias test)
+  int updates = 0;             // updates since the track (re)started
 
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 };
@@ -103,6 +115,8 @@ class Aukf {
   /// Chi-square gate, 2 dof, 1 - 1e-6: an innovation beyond it is an
   /// outlier (or a lost track): not applied, and it teaches Q and R nothing.
   static constexpr double kAdaptGate = 27.631021115928547;
+  static constexpr double kBiasWeight = 0.1;  // the bias test's exponential weight (~10 updates)
+  static constexpr int kBiasWarmup = 10;      // updates after a (re)start before the test
 
   Outcome update(Belief& b, const Vec2d& z) const {
     if (!z_.valid(z)) return Outcome::rejected;
@@ -118,6 +132,18 @@ class Aukf {
       const Mat2d wide = Szz + s_.r_bound * z_.R();
       if (inverse_spd2(wide, Si) && !(d.dot(Si * d) <= kAdaptGate)) {
         if (++b.violations >= std::max(s_.reset_after, 1)) restart(b, z);
+        return Outcome::repaired;
+      }
+      // Bias test: white innovations average out; a filter that lags the
+      // target (R grown to explain its own model error, Q shrunk, the gain
+      // gone) has innovations of one sign. Their exponential mean m has
+      // covariance S l / (2 - l) when white (S = Szz + R, l = kBiasWeight);
+      // m beyond the same gate: the track restarts.
+      b.bias = (1.0 - kBiasWeight) * b.bias + kBiasWeight * d;
+      ++b.updates;
+      const Mat2d Sm = (Szz + b.R) * (kBiasWeight / (2.0 - kBiasWeight));
+      if (b.updates >= kBiasWarmup && inverse_spd2(Sm, Si) && !(b.bias.dot(Si * b.bias) <= kAdaptGate)) {
+        restart(b, z);
         return Outcome::repaired;
       }
     }
@@ -159,6 +185,8 @@ class Aukf {
     b.R = z_.R();
     b.Q = b.Q0;
     b.violations = 0;
+    b.bias.setZero();
+    b.updates = 0;
   }
 
   M m_;

@@ -20,6 +20,14 @@
 //            Gaussian density of dimension n). Without it the duplicates a
 //            resampling makes collapse the cloud (PF-100's NEES reached 1e11 on a
 //            linear scenario); kernel_scale = 0 is the plain bootstrap filter.
+//            A degenerate update (effective sample size below n + 1: the
+//            weighted covariance of fewer effective particles than n + 1 is
+//            near singular, PF-100's NEES then reached 1e18) takes the kernel
+//            from the prior cloud's moments updated in closed form instead,
+//            statistically linearised over the particles as an ensemble
+//            Kalman filter would, P_k = P - C S^-1 C^T (C = cov(x, h(x)),
+//            S = cov(h(x)) + R, prior weights), with bandwidth 1: the
+//            resampled duplicates carry no spread of their own.
 //   gaussian mean sum w_i x_i, covariance sum w_i (x_i - m)(x_i - m)^T
 // All draws come from the filter's own seeded Boost generator.
 // Forecasts (`forecast`):
@@ -155,6 +163,7 @@ class Pf {
       b = init(z);
       return Outcome::repaired;
     }
+    w_prior_ = b.w;  // same size every call: no allocation after the first
     double sum = 0.0;
     for (int i = 0; i < n; ++i) sum += (b.w(i) *= std::exp(-0.5 * (q_(i) - qmin)));
     Outcome o = Outcome::ok;
@@ -164,10 +173,12 @@ class Pf {
     } else {
       b.w /= sum;
     }
-    if (1.0 / b.w.squaredNorm() < s_.resample_threshold * n) {
-      const Gaussian<N> before = gaussian(b);
+    const double ess = 1.0 / b.w.squaredNorm();
+    if (ess < s_.resample_threshold * n) {
+      const bool degenerate = ess < N + 1.0 && s_.kernel_scale > 0.0;
+      const MatN<N> P = degenerate ? linearised_posterior(b) : gaussian(b).P;
       resample(b);
-      regularise(b, before.P);
+      regularise(b, P, degenerate ? 1.0 : bandwidth(n));
     }
     return o;
   }
@@ -213,11 +224,34 @@ class Pf {
     return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
            es.eigenvectors().transpose();
   }
-  // The post-regularisation kernel step (header): x_i += h D e_i.
-  void regularise(Belief& b, const MatN<N>& P) const {
-    if (!(s_.kernel_scale > 0.0)) return;
+  double bandwidth(int n) const { return s_.kernel_scale * std::pow(4.0 / (n * (N + 2.0)), 1.0 / (N + 4.0)); }
+  // The prior cloud (weights w_prior_) updated in closed form, statistically
+  // linearised over the particles (header): P - C S^-1 C^T.
+  MatN<N> linearised_posterior(const Belief& b) const {
     const int n = static_cast<int>(b.X.cols());
-    const double h = s_.kernel_scale * std::pow(4.0 / (n * (N + 2.0)), 1.0 / (N + 4.0));
+    const VecN<N> m = b.X * w_prior_;
+    const Vec2d zref = z_.template h<N>(m);
+    Vec2d zbar = Vec2d::Zero();
+    for (int i = 0; i < n; ++i) zbar += w_prior_(i) * z_.residual(z_.template h<N>(VecN<N>(b.X.col(i))), zref);
+    MatN<N> P = MatN<N>::Zero();
+    MatN<N, 2> C = MatN<N, 2>::Zero();
+    Mat2d S = z_.R();
+    for (int i = 0; i < n; ++i) {
+      const VecN<N> dx = b.X.col(i) - m;
+      const Vec2d dz = z_.residual(z_.template h<N>(VecN<N>(b.X.col(i))), zref) - zbar;
+      P.noalias() += w_prior_(i) * dx * dx.transpose();
+      C.noalias() += w_prior_(i) * dx * dz.transpose();
+      S.noalias() += w_prior_(i) * dz * dz.transpose();
+    }
+    Mat2d Si;
+    if (inverse_spd2(S, Si)) P -= C * Si * C.transpose();
+    symmetrise<N>(P);
+    return P;
+  }
+  // The post-regularisation kernel step (header): x_i += h D e_i.
+  void regularise(Belief& b, const MatN<N>& P, double h) const {
+    if (!(h > 0.0)) return;
+    const int n = static_cast<int>(b.X.cols());
     MatN<N> D;
     if (!cholesky<N>(P, D)) D = sqrt_psd(P);  // a degenerate cloud: the symmetric root
     D *= h;
@@ -246,7 +280,7 @@ class Pf {
   mutable Rng frng_;
   mutable boost::random::normal_distribution<double> normal_;
   mutable boost::random::uniform_01<double> uniform_;
-  mutable Eigen::VectorXd q_;
+  mutable Eigen::VectorXd q_, w_prior_;
   mutable Eigen::Matrix<double, N, Eigen::Dynamic> scratch_;
   mutable double dt_ = -1.0;
   mutable MatN<N> Lq_ = MatN<N>::Zero(), Q_ = MatN<N>::Zero();

@@ -11,6 +11,8 @@
 // ~1e-16 / h = 1e-10, so 1e-6 (relative to 1 + |J|) separates them from
 // any wrong derivative term (>= 1e-3 at the test points).
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -364,6 +366,51 @@ TEST(ParticleFilter, ApproachesTheKalmanFilterAsParticlesGrow) {
   EXPECT_GT(e_pf[0] - e_kf, e_pf[1] - e_kf);
   EXPECT_GT(e_pf[1] - e_kf, e_pf[2] - e_kf);
   EXPECT_LT(e_pf[2], 1.05 * e_kf);
+}
+
+// Mean NEES of (p, v) over steps 10..end of `runs` for `given` (+inf when a
+// covariance is not positive definite: a cloud of identical particles).
+double mean_nees(const json& given, const std::vector<LinearRun>& runs) {
+  double sum = 0;
+  long n = 0;
+  for (size_t r = 0; r < runs.size(); ++r) {
+    TrackSetup c;
+    c.seed = derive_seed(7, 0, r, "pf");
+    auto f = filter(given, c);
+    f->start(runs[r].z[0]);
+    for (size_t k = 1; k < runs[r].z.size(); ++k) {
+      f->predict(1.0);
+      f->update(runs[r].z[k]);
+      if (k < 10) continue;
+      const TrackEstimate e = f->estimate();
+      const Vec4 d = e.x.head<4>() - runs[r].x[k];
+      const Eigen::LLT<Mat4> llt(Mat4(e.P.topLeftCorner<4, 4>()));
+      if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+      sum += d.dot(llt.solve(d));
+      ++n;
+    }
+  }
+  return sum / n;
+}
+
+// PF-100's cloud must not collapse (pf.hpp: a degenerate update takes the
+// regularisation kernel from the linearised posterior). Measured with these
+// seeds: 4.95 with the kernel; without it (kernel_scale = 0: the plain
+// bootstrap filter) the duplicates collapse the cloud into identical
+// particles, whose covariance is singular. The filter-selection study's
+// bound is 40 (issue 15), the consistent value 4.
+TEST(ParticleFilter, HundredParticlesStayConsistent) {
+  Rng rng = make_rng(2025);
+  std::vector<LinearRun> runs;
+  for (int r = 0; r < 100; ++r) runs.push_back(simulate_cv(rng, 100, 0.01, 0.3, 1.0));
+  json pf = {{"type", "pf"}, {"motion", "cv"}, {"q", 0.01}, {"r", 0.3}, {"particles", 100}};
+  const double regularised = mean_nees(pf, runs);
+  pf["kernel_scale"] = 0.0;
+  const double bootstrap = mean_nees(pf, runs);
+  std::printf("PF-100 mean NEES: regularised %.3g, bootstrap %.3g\n", regularised, bootstrap);
+  EXPECT_GT(regularised, 2.0);
+  EXPECT_LT(regularised, 40.0);
+  EXPECT_GT(bootstrap, 40.0);  // the test can fail: without the kernel it does
 }
 
 // Mean NEES of the KF on data from its own model, per time step over M runs,

@@ -131,12 +131,7 @@ void stress(const std::string& type, const StressConfig& c, long long steps, Cou
     good(150);
     const double err = (position(f->estimate()) - pos).norm();
     ++n.checks;
-    // OPEN (docs/reliability.md): the aukf does not always recover; its
-    // failed checks are counted and printed, not asserted, until it does.
-    if (type == "aukf") {
-      n.unrecovered += !(err < bound);
-      return;
-    }
+    n.unrecovered += !(err < bound);
     EXPECT_LT(err, bound) << type << "/" << c.name << " after " << trouble << " at step " << k;
   };
 
@@ -187,10 +182,12 @@ TEST_P(FilterStress, MillionStepsStayFiniteAndRecover) {
     n.faults += one.faults;
     n.rejected += one.rejected;
     n.checks += one.checks;
+    n.unrecovered += one.unrecovered;
   }
   EXPECT_GE(n.steps, kStepsPerFilter);
   EXPECT_GT(n.rejected, 0);
   EXPECT_GT(n.checks, 0);
+  EXPECT_EQ(n.unrecovered, 0);  // every filter, the aukf included, recovers at every check
 }
 
 INSTANTIATE_TEST_SUITE_P(Filters, FilterStress, ::testing::ValuesIn(testing::registered_filters()),
