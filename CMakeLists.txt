@@ -82,6 +82,64 @@ if(FORESIGHT_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
 
+# What a plugin library compiles with (experiments/spec/plugin.hpp): the
+# headers and their header-only dependencies, no foresight code (the program
+# that loads the library has it all, exported): foresight::plugin.
+add_library(foresight_plugin INTERFACE)
+add_library(foresight::plugin ALIAS foresight_plugin)
+target_include_directories(foresight_plugin INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:include/foresight>)
+target_link_libraries(foresight_plugin INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json Boost::boost)
+target_compile_features(foresight_plugin INTERFACE cxx_std_20)
+
+# The contract suites as a library for plugins' own tests (testing/*.hpp,
+# GoogleTest): foresight::testing.
+find_package(GTest)
+if(GTest_FOUND)
+  add_library(foresight_testing INTERFACE)
+  add_library(foresight::testing ALIAS foresight_testing)
+  target_link_libraries(foresight_testing INTERFACE foresight::experiments GTest::gtest)
+endif()
+
+# The installed package (docs/plugins.md, "Out of the tree"): headers under
+# include/foresight/ (#include "core/error.hpp" as in the tree), the static
+# libraries, the program, and lib/cmake/foresight/foresightConfig.cmake with
+# the targets foresight::core, ::worlds, ::estimators, ::planners,
+# ::experiments and ::testing. examples/plugin builds against it (CI does, in
+# tests/install/consumer_test.sh).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(FORESIGHT_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/foresight)
+set(FORESIGHT_INSTALL_BINDIR ${CMAKE_INSTALL_BINDIR})
+set(FORESIGHT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/foresight)
+foreach(part core worlds estimators planners experiments warnings plugin)
+  set_target_properties(foresight_${part} PROPERTIES EXPORT_NAME ${part})
+endforeach()
+set(FORESIGHT_EXPORTED foresight_core foresight_worlds foresight_estimators foresight_planners
+    foresight_experiments foresight_warnings foresight_plugin)
+if(TARGET foresight_testing)
+  set_target_properties(foresight_testing PROPERTIES EXPORT_NAME testing)
+  list(APPEND FORESIGHT_EXPORTED foresight_testing)
+endif()
+install(TARGETS ${FORESIGHT_EXPORTED} EXPORT foresightTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${FORESIGHT_INSTALL_INCLUDEDIR})
+install(TARGETS foresight RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY core worlds estimators planners experiments testing
+        DESTINATION ${FORESIGHT_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${PROJECT_BINARY_DIR}/include/experiments/spec/plugin_version.hpp
+        DESTINATION ${FORESIGHT_INSTALL_INCLUDEDIR}/experiments/spec)
+install(EXPORT foresightTargets NAMESPACE foresight:: DESTINATION ${FORESIGHT_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/foresightConfig.cmake.in ${PROJECT_BINARY_DIR}/foresightConfig.cmake
+  INSTALL_DESTINATION ${FORESIGHT_INSTALL_CMAKEDIR}
+  PATH_VARS FORESIGHT_INSTALL_INCLUDEDIR FORESIGHT_INSTALL_BINDIR)
+# The plugin ABI is checked exactly (spec/plugin.hpp); the package promises no more than its version.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/foresightConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+install(FILES ${PROJECT_BINARY_DIR}/foresightConfig.cmake ${PROJECT_BINARY_DIR}/foresightConfigVersion.cmake
+        DESTINATION ${FORESIGHT_INSTALL_CMAKEDIR})
+
 if(FORESIGHT_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -5,11 +5,14 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(CMARK REQUIRED IMPORTED_TARGET libcmark-gfm)
 find_path(CMARK_GFM_HEADERS cmark-gfm.h PATH_SUFFIXES cmark-gfm REQUIRED)
+# Plugin libraries (spec/plugin_loader.hpp): dlopen, and OpenSSL's libcrypto
+# (libssl-dev) for the SHA-256 recorded with results.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # The folders are the pipeline (docs/architecture.md); includes between them go one way,
 # checked by tests/experiments/layering_test.cpp.
 add_library(foresight_experiments
   rows.cpp version.cpp
-  spec/plugins.cpp spec/spec.cpp
+  spec/plugins.cpp spec/spec.cpp spec/plugin_loader.cpp
   episode/trial.cpp episode/episode.cpp
   episode/executor.cpp episode/metrics.cpp episode/trace.cpp episode/fallback.cpp episode/calibration.cpp
   results/sqlite.cpp results/recorder.cpp results/episode_store.cpp results/results_io.cpp results/tidy.cpp
@@ -18,13 +21,14 @@ add_library(foresight_experiments
   analysis/format.cpp
   report/plot.cpp report/report.cpp report/render.cpp report/figure.cpp report/charts.cpp report/figures.cpp
   studies/track.cpp studies/tracking.cpp studies/pedestrians.cpp
-  cli/tools.cpp cli/options.cpp cli/completion.cpp
+  cli/main.cpp cli/tools.cpp cli/options.cpp cli/completion.cpp
   results/integrity.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
   PUBLIC foresight::core foresight::worlds foresight::estimators foresight::planners
          SQLite::SQLite3 Threads::Threads
-  PRIVATE Boost::program_options ZLIB::ZLIB PkgConfig::CAIRO PkgConfig::CMARK foresight_warnings)
+  PRIVATE Boost::program_options ZLIB::ZLIB PkgConfig::CAIRO PkgConfig::CMARK OpenSSL::Crypto ${CMAKE_DL_LIBS}
+          foresight_warnings)
 target_include_directories(foresight_experiments SYSTEM PRIVATE ${CMARK_GFM_HEADERS})
 # The version recorded with results: project version and `git describe`, refreshed at every build.
 add_custom_target(foresight_version
@@ -35,7 +39,18 @@ add_custom_target(foresight_version
   COMMENT "foresight version")
 add_dependencies(foresight_experiments foresight_version)
 target_include_directories(foresight_experiments PRIVATE ${PROJECT_BINARY_DIR}/generated)
+# The plugin ABI's version header, public (spec/plugin.hpp includes it).
+configure_file(spec/plugin_version.hpp.in ${PROJECT_BINARY_DIR}/include/experiments/spec/plugin_version.hpp @ONLY)
+target_include_directories(foresight_experiments PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>)
 
-add_executable(foresight cli/main.cpp)
-target_link_libraries(foresight PRIVATE foresight::experiments Boost::program_options foresight_warnings)
-set_target_properties(foresight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# The program: main() calls run_command_line. Every library goes in whole
+# and its symbols are exported (ENABLE_EXPORTS: -rdynamic), so that a plugin
+# library loaded at run time finds every function and vtable it needs here.
+add_executable(foresight cli/program.cpp)
+target_link_libraries(foresight PRIVATE foresight::experiments foresight_warnings)
+# (CMake's WHOLE_ARCHIVE feature refuses a library that is also linked the
+# usual way through the others' dependencies, so the linker flags are given.)
+target_link_options(foresight PRIVATE "LINKER:--whole-archive"
+  $<TARGET_FILE:foresight_experiments> $<TARGET_FILE:foresight_planners> $<TARGET_FILE:foresight_estimators>
+  $<TARGET_FILE:foresight_worlds> $<TARGET_FILE:foresight_core> "LINKER:--no-whole-archive")
+set_target_properties(foresight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR} ENABLE_EXPORTS ON)

@@ -12,7 +12,7 @@ libeigen3-dev nlohmann-json3-dev libboost-dev libboost-program-options-dev \
 libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev \
 libompl-dev libfcl-dev libboost-serialization-dev libboost-filesystem-dev \
 libboost-system-dev libode-dev \
-libyaml-cpp-dev libpng-dev libcairo2-dev libcmark-gfm-dev libcmark-gfm-extensions-dev \
+libyaml-cpp-dev libpng-dev libcairo2-dev libcmark-gfm-dev libcmark-gfm-extensions-dev libssl-dev \
 pybind11-dev python3-dev python3-numpy python3-pandas ${FORESIGHT_EXTRA_PACKAGES:-}"
 
 missing=""

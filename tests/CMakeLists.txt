@@ -24,6 +24,9 @@ add_subdirectory(fuzz)
 # shards and merge under a scheduler, not memory safety).
 if(NOT FORESIGHT_SANITIZE)
   add_subdirectory(slurm)
+  # Plugin libraries loaded at run time and the installed-package consumer
+  # test: the main tree only (an ASan program and a plain module do not mix).
+  add_subdirectory(plugins)
 endif()
 if(TARGET foresight_python)
   add_subdirectory(python)

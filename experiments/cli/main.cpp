@@ -33,6 +33,8 @@
 #include "experiments/studies/pedestrians.hpp"
 #include "experiments/studies/tracking.hpp"
 #include "experiments/cli/tools.hpp"
+#include "experiments/cli/command_line.hpp"
+#include "experiments/spec/plugin_loader.hpp"
 #include "experiments/results/integrity.hpp"
 #include "experiments/cli/completion.hpp"
 #include "experiments/version.hpp"
@@ -73,6 +75,8 @@ const char* kUsage =
     "  scen FILE.scen [--map FILE] [--planner NAME] [--set k=v]... [--json]\n"
     "  completion bash|zsh                 a shell completion script (docs/experiments.md)\n"
     "  --version                           the version, as every results header records it\n"
+    "Any command: --plugin LIB.so (repeatable) loads a plugin library first; an experiment\n"
+    "file's \"plugins\" list does the same (docs/plugins.md).\n"
     "Run 'foresight COMMAND --help' for a command's options.\n";
 
 /// A message as one line: control characters from the input (a JSON key
@@ -359,16 +363,19 @@ int cmd_run(const std::vector<std::string>& args, const Plugins& plugins, const 
     const auto runs = run_tracking_study(*study.tracking, jobs, db.string(), command, progress);
     summary = summarize_tracking(*study.tracking, runs);
     md = tracking_markdown(*study.tracking, summary);
+    record_plugins(db.string(), plugins.loaded);
   } else if (study.pedestrians) {
     const auto scores = run_pedestrians(*study.pedestrians, jobs, db.string(), command, progress);
     summary = summarize_pedestrians(*study.pedestrians, scores);
     md = pedestrians_markdown(*study.pedestrians, summary);
+    record_plugins(db.string(), plugins.loaded);
   } else {
     const ExperimentSpec& spec = *planning;
     try {
       std::optional<Recorder> recorder;
       if (append) recorder.emplace(db.string(), Recorder::Append{});
       else recorder.emplace(db.string(), spec, command, shard.text());
+      record_plugins(db.string(), plugins.loaded);  // refuses a resumed run whose plugin changed
       run_missing(plugins, spec, jobs, shard, recorded.rows, *recorder, progress, record);
     } catch (...) {
       // A run that fails before its first row leaves no database.
@@ -921,9 +928,52 @@ int cmd_completion(const std::vector<std::string>& args, const Plugins& plugins)
   return 0;
 }
 
+// Loads the plugin libraries a command asks for, before its arguments are
+// read: every --plugin LIB (removed from args), the "plugins" of the
+// experiment file among the arguments, and for a results directory the
+// libraries its results were made with (recorded with their SHA-256; a file
+// that changed since is said once on stderr).
+void load_requested_plugins(std::vector<std::string>& args, Plugins& plugins) {
+  std::vector<std::string> rest;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--plugin") {
+      if (i + 1 >= args.size()) throw Usage("--plugin needs the path of a plugin library");
+      load_plugin_library(args[++i], plugins, "--plugin");
+    } else if (args[i].rfind("--plugin=", 0) == 0) {
+      load_plugin_library(args[i].substr(9), plugins, "--plugin");
+    } else {
+      rest.push_back(args[i]);
+    }
+  }
+  args = std::move(rest);
+  std::error_code ec;
+  for (const auto& a : args) {
+    if (a.empty() || a[0] == '-') continue;
+    if (a.size() > 5 && a.compare(a.size() - 5, 5, ".json") == 0 && fs::is_regular_file(a, ec)) {
+      const json doc = read_json_file(a);
+      for (size_t i = 0; const auto& lib : plugin_paths(doc, a))
+        load_plugin_library(lib, plugins, at_pointer(a, "/plugins/" + std::to_string(i++)));
+      return;
+    }
+    if (fs::is_regular_file(fs::path(a) / "results.db", ec)) {
+      for (const auto& rec : recorded_plugins((fs::path(a) / "results.db").string())) {
+        load_plugin_library(rec.path, plugins, (fs::path(a) / "results.db").string() + ": plugins");
+        for (const auto& l : plugins.loaded)
+          if (l.path == rec.path && l.sha256 != rec.sha256)
+            std::cerr << "foresight: warning: " << rec.path << " changed since " << a
+                      << " was made (sha256 " << rec.sha256.substr(0, 12) << "..., now " << l.sha256.substr(0, 12)
+                      << "...)\n";
+      }
+      return;
+    }
+  }
+}
+
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace foresight::experiments {
+
+int run_command_line(int argc, char** argv, Plugins& plugins) {
   install_cleanup_handlers();  // temporary files go with SIGTERM and SIGINT
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
@@ -931,8 +981,7 @@ int main(int argc, char** argv) {
     if (argc < 2) throw Usage("missing a command");
     const std::string cmd = argv[1];
     std::vector<std::string> args(argv + 2, argv + argc);
-    Plugins plugins;
-    register_builtin(plugins);
+    load_requested_plugins(args, plugins);
     if (cmd == "run") return cmd_run(args, plugins, command);
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "merge") return cmd_merge(args);
@@ -975,3 +1024,5 @@ int main(int argc, char** argv) {
     return 1;
   }
 }
+
+}  // namespace foresight::experiments

@@ -25,10 +25,13 @@ struct Query {
 
 // A failed call while reading a database made elsewhere: a generic error
 // there ("unsupported file format", "malformed database schema", a type
-// mismatch) is the file's, so it is an input error; running out of memory
-// stays internal.
+// mismatch) is the file's, so it is an input error. So is running out of
+// memory: SQLite refuses an allocation above its limit (2^31 bytes) when a
+// damaged record claims that size, and reports it as SQLITE_NOMEM.
 [[noreturn]] void read_failure(sqlite3* db, int rc, const std::string& path, const std::string& what) {
   const int primary = rc & 0xff;
+  if (primary == SQLITE_NOMEM)
+    throw InputError(path, "damaged or too large: SQLite ran out of memory reading it (" + what + ")");
   if (primary == SQLITE_ERROR || primary == SQLITE_SCHEMA || primary == SQLITE_FORMAT || primary == SQLITE_MISMATCH ||
       primary == SQLITE_RANGE || primary == SQLITE_CONSTRAINT || primary == SQLITE_TOOBIG)
     throw InputError(path, "damaged or unsupported: " + std::string(db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)) +

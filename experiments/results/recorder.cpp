@@ -47,7 +47,10 @@ CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL,
   PRIMARY KEY (scene, filter));
 CREATE TABLE episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
   format TEXT, data BLOB, PRIMARY KEY (config, trial, method));
+CREATE TABLE plugins (path TEXT PRIMARY KEY, sha256 TEXT NOT NULL, abi TEXT);
 )sql";
+
+const char* kPluginsTable = "CREATE TABLE IF NOT EXISTS plugins (path TEXT PRIMARY KEY, sha256 TEXT NOT NULL, abi TEXT)";
 
 RecordHeader header_of(const ExperimentSpec& spec, const std::string& shard) {  // digest: spec.digest
   RecordHeader h;
@@ -459,6 +462,37 @@ ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& 
                                spec.digest + ", recorded " + digest +
                                "): a plugin default or a file it reads has changed");
   return spec;
+}
+
+std::vector<LoadedLibrary> recorded_plugins(const std::string& path) {
+  sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open the results database");
+  std::vector<LoadedLibrary> out;
+  {
+    sqlite::Statement has(db.get(), "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'plugins'");
+    if (!has.row()) return out;
+  }
+  sqlite::Statement st(db.get(), "SELECT path, sha256, IFNULL(abi, '') FROM plugins ORDER BY rowid");
+  while (st.row()) out.push_back({st.text(0), st.text(1), st.text(2)});
+  return out;
+}
+
+void record_plugins(const std::string& path, const std::vector<LoadedLibrary>& libs) {
+  if (libs.empty()) return;
+  for (const auto& was : recorded_plugins(path))
+    for (const auto& l : libs)
+      if (l.path == was.path && l.sha256 != was.sha256)
+        throw InputError(path, "was made with another build of the plugin library " + l.path + " (sha256 " +
+                                   was.sha256.substr(0, 16) + "..., now " + l.sha256.substr(0, 16) +
+                                   "...); --force starts over");
+  sqlite::Database db(path, sqlite::Database::Mode::read_write, "cannot write the results database");
+  db.exec(kPluginsTable, path, "cannot write the plugins table");
+  sqlite::Statement ins(db.get(), "INSERT OR IGNORE INTO plugins (path, sha256, abi) VALUES (?, ?, ?)");
+  for (const auto& l : libs) {
+    ins.bind_text(1, l.path);
+    ins.bind_text(2, l.sha256);
+    ins.bind_text(3, l.abi);
+    ins.run("cannot write the plugins table");
+  }
 }
 
 }  // namespace foresight::experiments

@@ -32,7 +32,7 @@
 
 #include "experiments/spec/spec.hpp"
 #include "experiments/rows.hpp"
-#include "experiments/rows.hpp"
+#include "experiments/spec/plugins.hpp"
 #include "experiments/version.hpp"
 
 struct sqlite3;
@@ -115,6 +115,15 @@ RecordedRun read_recorded_run(const std::string& path);
 
 /// Reads every trial row of a results database (for tests and reports).
 std::vector<TrialResult> read_trials(const std::string& path);
+
+/// The plugin libraries a results database was made with (its `plugins`
+/// table: absolute path, SHA-256, ABI tag); [] when it has none.
+std::vector<LoadedLibrary> recorded_plugins(const std::string& path);
+
+/// Adds `libs` to the database's `plugins` table (created when missing). A
+/// library recorded before with another SHA-256 is refused (InputError: its
+/// rows came from other code), so `--resume` cannot mix two builds of a plugin.
+void record_plugins(const std::string& path, const std::vector<LoadedLibrary>& libs);
 
 /// The experiment a results database was made from, loaded again from its
 /// recorded source (its `file` names the directory that relative map paths

@@ -116,7 +116,9 @@ std::string read_only_uri(const std::string& path) {
   return uri + "?mode=ro";
 }
 
-bool is_header_table(const std::string& t) { return t == "experiment" || t == "configs" || t == "methods"; }
+bool is_header_table(const std::string& t) {
+  return t == "experiment" || t == "configs" || t == "methods" || t == "plugins";
+}
 
 }  // namespace
 
@@ -125,8 +127,8 @@ void write_text_atomic(const std::string& path, const std::string& text) { write
 namespace {
 
 // The tables of the results schema, in the order merge fills them.
-const std::vector<std::string> kTables = {"experiment", "configs",           "methods", "trials",
-                                          "tracking_runs", "pedestrian_scores", "episodes"};
+const std::vector<std::string> kTables = {"experiment",    "configs",           "methods",  "trials",
+                                          "tracking_runs", "pedestrian_scores", "episodes", "plugins"};
 
 // Rows a shard "K/N" (or "" for the whole run) of a database should hold.
 std::optional<long long> rows_expected(const RecordedRun& r, long long configs, long long methods) {
@@ -159,6 +161,7 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
   // (unless --partial), no row in two inputs.
   std::vector<RecordedRun> runs;
   std::map<RecordedRun::Key, size_t> owner;
+  std::vector<std::string> first_plugins;  // sorted SHA-256 of the first input's plugin libraries
   for (size_t i = 0; i < inputs.size(); ++i) {
     if (!fs::is_regular_file(inputs[i], ec)) throw InputError(inputs[i], "no such database file");
     if (fs::equivalent(inputs[i], out, ec)) throw InputError(inputs[i], "is also the output");
@@ -170,6 +173,14 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
     if (i > 0 && r.digest != runs[0].digest)
       throw InputError(inputs[i], "another experiment's results (digest " + r.digest + ", " + inputs[0] +
                                       " has " + runs[0].digest + ")");
+    // Shards of one result ran the same plugin code (paths may differ between hosts, bytes may not).
+    std::vector<std::string> shas;
+    for (const auto& l : recorded_plugins(inputs[i])) shas.push_back(l.sha256);
+    std::sort(shas.begin(), shas.end());
+    if (i == 0) first_plugins = shas;
+    else if (shas != first_plugins)
+      throw InputError(inputs[i], "was made with other plugin libraries than " + inputs[0] +
+                                      " (their SHA-256 differ; foresight summary lists them)");
     {
       Db in(inputs[i], SQLITE_OPEN_READONLY);
       if (!o.partial) {

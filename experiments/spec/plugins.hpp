@@ -3,6 +3,9 @@
 // add plugins to a Plugins value without touching core/ or the folders.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "core/registry.hpp"
 #include "estimators/estimator.hpp"
 #include "planners/planner.hpp"
@@ -10,6 +13,13 @@
 #include "worlds/world.hpp"
 
 namespace foresight::experiments {
+
+/// A plugin library loaded into a Plugins (spec/plugin_loader.hpp).
+struct LoadedLibrary {
+  std::string path;    // absolute
+  std::string sha256;  // hex digest of the file's bytes
+  std::string abi;     // its ABI tag
+};
 
 struct Plugins {
   Registry<worlds::WorldGenerator> worlds{"world"};
@@ -19,6 +29,8 @@ struct Plugins {
   Registry<planners::RiskModel> risks{"risk"};
   Registry<planners::Planner> planners{"planner"};
   Registry<planners::ReplanPolicy> policies{"replan"};
+  /// The plugin libraries whose plugins are in the tables, in load order.
+  std::vector<LoadedLibrary> loaded;
 
   Plugins() = default;
   Plugins(const Plugins&) = delete;  // factories capture registries by reference

@@ -18,12 +18,13 @@ namespace foresight::experiments {
 namespace {
 
 // Keys handled outside experiment_params(): sections with their own rules.
-const std::vector<std::string> kSectionKeys = {"episode", "methods", "variants", "zip",
-                                               "sweep",   "tables",  "profiles"};
+// ("plugins": the plugin libraries, loaded by the command line before the file is read.)
+const std::vector<std::string> kSectionKeys = {"episode", "methods",  "variants", "zip",
+                                               "sweep",   "tables",   "profiles", "plugins"};
 
 // Top-level keys a configuration cannot change (they are the experiment's).
-const std::vector<std::string> kFixedKeys = {"name",    "description", "seed",  "trials", "variants",
-                                              "zip",     "sweep",       "tables", "profiles"};
+const std::vector<std::string> kFixedKeys = {"name", "description", "seed",   "trials",   "variants",
+                                              "zip",  "sweep",       "tables", "profiles", "plugins"};
 
 std::string dump_short(const json& v) {
   std::string s = v.dump();
