@@ -51,6 +51,21 @@ TEST(Plugins, ListShowsTheLibrarysPlugins) {
   EXPECT_EQ(without.out.find("alpha_beta"), std::string::npos);
 }
 
+// A plugin's estimator runs in `foresight track` as the built-in filters do
+// (estimators::make_track: a bank of one obstacle ticking by the data's step),
+// reporting positions only (empty velocity columns).
+TEST(Plugins, TrackRunsThePluginsEstimator) {
+  const auto d = fresh_dir("plugin-track");
+  std::ofstream(d / "m.csv") << "t,id,x,y\n0,a,1,2\n1,a,2,2\n2,a,3,2\n";
+  const auto r = run_cli("track --plugin " + q(LAB_PLUGIN) + " --estimator alpha_beta --measurements " +
+                             q((d / "m.csv").string()) + " --predict 1",
+                         d);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("3 rows, 1 ids, alpha_beta"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("\n0,a,1,2,,,"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
+}
+
 TEST(Plugins, ExperimentRunsThePluginsAndRecordsTheLibrary) {
   const auto d = fresh_dir("plugin-run");
   const auto r = run_cli("run " + q(source("examples/plugin/experiment.json")) + " --profile ci --plugin " +
