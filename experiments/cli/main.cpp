@@ -929,11 +929,12 @@ int cmd_completion(const std::vector<std::string>& args, const Plugins& plugins)
 }
 
 // Loads the plugin libraries a command asks for, before its arguments are
-// read: every --plugin LIB (removed from args), the "plugins" of the
-// experiment file among the arguments, and for a results directory the
-// libraries its results were made with (recorded with their SHA-256; a file
-// that changed since is said once on stderr).
-void load_requested_plugins(std::vector<std::string>& args, Plugins& plugins) {
+// read: every --plugin LIB (removed from args); for run and validate, the
+// "plugins" of the experiment file among the arguments; for summary, replay
+// and render (which rebuild the recorded experiment), the libraries the
+// results directory was made with (recorded with their SHA-256; a file that
+// changed since is said once on stderr).
+void load_requested_plugins(const std::string& cmd, std::vector<std::string>& args, Plugins& plugins) {
   std::vector<std::string> rest;
   for (size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--plugin") {
@@ -946,17 +947,26 @@ void load_requested_plugins(std::vector<std::string>& args, Plugins& plugins) {
     }
   }
   args = std::move(rest);
+  const bool experiment = cmd == "run" || cmd == "validate";
+  const bool results = cmd == "summary" || cmd == "replay" || cmd == "render";
+  if (!experiment && !results) return;
   std::error_code ec;
   for (const auto& a : args) {
     if (a.empty() || a[0] == '-') continue;
-    if (a.size() > 5 && a.compare(a.size() - 5, 5, ".json") == 0 && fs::is_regular_file(a, ec)) {
+    if (experiment && a.size() > 5 && a.compare(a.size() - 5, 5, ".json") == 0 && fs::is_regular_file(a, ec)) {
       const json doc = read_json_file(a);
       for (size_t i = 0; const auto& lib : plugin_paths(doc, a))
         load_plugin_library(lib, plugins, at_pointer(a, "/plugins/" + std::to_string(i++)));
       return;
     }
-    if (fs::is_regular_file(fs::path(a) / "results.db", ec)) {
-      for (const auto& rec : recorded_plugins((fs::path(a) / "results.db").string())) {
+    if (results && fs::is_regular_file(fs::path(a) / "results.db", ec)) {
+      std::vector<LoadedLibrary> recorded;
+      try {
+        recorded = recorded_plugins((fs::path(a) / "results.db").string());
+      } catch (const std::exception&) {
+        return;  // a damaged or foreign database: the command's own checks say what is wrong
+      }
+      for (const auto& rec : recorded) {
         load_plugin_library(rec.path, plugins, (fs::path(a) / "results.db").string() + ": plugins");
         for (const auto& l : plugins.loaded)
           if (l.path == rec.path && l.sha256 != rec.sha256)
@@ -981,7 +991,7 @@ int run_command_line(int argc, char** argv, Plugins& plugins) {
     if (argc < 2) throw Usage("missing a command");
     const std::string cmd = argv[1];
     std::vector<std::string> args(argv + 2, argv + argc);
-    load_requested_plugins(args, plugins);
+    load_requested_plugins(cmd, args, plugins);
     if (cmd == "run") return cmd_run(args, plugins, command);
     if (cmd == "validate") return cmd_validate(args, plugins);
     if (cmd == "merge") return cmd_merge(args);

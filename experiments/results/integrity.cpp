@@ -1,6 +1,8 @@
 #include "experiments/results/integrity.hpp"
 
 #include <cerrno>
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -74,6 +76,62 @@ bool has_table(sqlite3* db, const char* name) {
 }
 
 }  // namespace
+
+namespace {
+void row_hash_function(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a 64 offset basis
+  auto byte = [&](unsigned char b) {
+    h ^= b;
+    h *= 1099511628211ULL;  // FNV prime
+  };
+  auto word = [&](std::uint64_t w) {
+    for (int i = 0; i < 8; ++i) byte(static_cast<unsigned char>(w >> (8 * i)));
+  };
+  for (int i = 0; i < argc; ++i) {
+    const int type = sqlite3_value_type(argv[i]);
+    byte(static_cast<unsigned char>(type));
+    if (type == SQLITE_INTEGER) {
+      word(static_cast<std::uint64_t>(sqlite3_value_int64(argv[i])));
+    } else if (type == SQLITE_FLOAT) {
+      const double d = sqlite3_value_double(argv[i]);
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, &d, sizeof bits);
+      word(bits);
+    } else if (type == SQLITE_TEXT || type == SQLITE_BLOB) {
+      const auto* p = static_cast<const unsigned char*>(type == SQLITE_TEXT ? sqlite3_value_text(argv[i])
+                                                                              : sqlite3_value_blob(argv[i]));
+      const int n = sqlite3_value_bytes(argv[i]);
+      word(static_cast<std::uint64_t>(n));
+      for (int k = 0; k < n && p; ++k) byte(p[k]);
+    }
+  }
+  sqlite3_result_int64(ctx, static_cast<sqlite3_int64>(h));
+}
+}  // namespace
+
+void register_row_hash(sqlite3* db) {
+  sqlite3_create_function(db, "foresight_row_hash", -1, SQLITE_UTF8 | SQLITE_DETERMINISTIC, nullptr,
+                          row_hash_function, nullptr, nullptr);
+}
+
+std::string row_hash_sql(sqlite3* db, const std::string& table) {
+  Query q;
+  if (sqlite3_prepare_v2(db, ("PRAGMA table_info(" + table + ")").c_str(), -1, &q.st, nullptr) != SQLITE_OK)
+    return "";
+  std::string cols;
+  bool found = false;
+  while (sqlite3_step(q.st) == SQLITE_ROW) {
+    const std::string name = text(q.st, 1);
+    if (name == "row_hash") {
+      found = true;
+      break;
+    }
+    std::string quoted = "\"";
+    for (char ch : name) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    cols += (cols.empty() ? "" : ", ") + quoted + "\"";
+  }
+  return found && !cols.empty() ? "foresight_row_hash(" + cols + ")" : "";
+}
 
 void sqlite_failure(sqlite3* db, int rc, const std::string& path, const std::string& what) {
   const int primary = rc & 0xff;
@@ -170,6 +228,31 @@ void check_integrity(const std::string& path) {
   rc = sqlite3_step(q.st);
   if (rc == SQLITE_ROW) throw InputError(path, "damaged: a row outside the experiment's plan " + key_text(q.st));
   if (rc != SQLITE_DONE) read_failure(c.db, rc, path, "reading the trials");
+  // Every value as written: each result row's row_hash (schema 3 on; older databases have none).
+  register_row_hash(c.db);
+  for (const auto& [table, key] : {std::pair<const char*, const char*>{"trials", "config, trial, method"},
+                                   {"tracking_runs", "scenario, filter, run"},
+                                   {"pedestrian_scores", "scene, filter"}}) {
+    if (!has_table(c.db, table)) continue;
+    const std::string hash = row_hash_sql(c.db, table);
+    if (hash.empty()) continue;
+    Query h;
+    rc = sqlite3_prepare_v2(c.db,
+                            (std::string("SELECT ") + key + " FROM " + table + " WHERE row_hash IS NOT " + hash +
+                             " LIMIT 1")
+                                .c_str(),
+                            -1, &h.st, nullptr);
+    if (rc != SQLITE_OK) read_failure(c.db, rc, path, std::string("checking the ") + table);
+    rc = sqlite3_step(h.st);
+    if (rc == SQLITE_ROW) {
+      std::string where;
+      for (int k = 0; k < sqlite3_column_count(h.st); ++k)
+        where += (k ? ", " : "(") + std::string(sqlite3_column_name(h.st, k)) + " " + excerpt(text(h.st, k), 20);
+      throw InputError(path, std::string("damaged: a row of ") + table + " changed since it was written " + where +
+                                 "): its values do not match its row_hash");
+    }
+    if (rc != SQLITE_DONE) read_failure(c.db, rc, path, std::string("checking the ") + table);
+  }
 }
 
 void check_versions(const std::string& path) {

@@ -37,13 +37,13 @@ CREATE TABLE trials (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INT
   estimation_time_ms REAL, risk_time_ms REAL, tracking_rmse REAL, min_clearance REAL,
   filter_faults INTEGER, measurements_rejected INTEGER, plan_times_ms BLOB,
   filter_time_ms REAL, forecast_time_ms REAL, collisions INTEGER, fallback_ticks INTEGER,
-  risk_checks INTEGER, risk_check_hits INTEGER, risk_check_predicted REAL,
+  risk_checks INTEGER, risk_check_hits INTEGER, risk_check_predicted REAL, row_hash INTEGER,
   PRIMARY KEY (config, trial, method));
 CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, run INTEGER NOT NULL,
   rmse REAL, pred1 REAL, pred5 REAL, pred10 REAL, nees REAL, nees_in_band REAL, step_us REAL,
-  diverged INTEGER, faults INTEGER, PRIMARY KEY (scenario, filter, run));
+  diverged INTEGER, faults INTEGER, row_hash INTEGER, PRIMARY KEY (scenario, filter, run));
 CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL, windows INTEGER,
-  ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER,
+  ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER, row_hash INTEGER,
   PRIMARY KEY (scene, filter));
 CREATE TABLE episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
   format TEXT, data BLOB, PRIMARY KEY (config, trial, method));
@@ -117,12 +117,23 @@ Recorder::Recorder(const std::string& path, Append) : path_(path) {
 
 void Recorder::prepare_inserts() {
   sqlite3_prepare_v2(db_,
-                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                     "INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+                     "NULL)",
                      -1, &insert_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1,
+  sqlite3_prepare_v2(db_, "INSERT INTO tracking_runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, NULL)", -1,
                      &insert_tracking_, nullptr);
-  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?)", -1,
+  sqlite3_prepare_v2(db_, "INSERT INTO pedestrian_scores VALUES (?, ?, ?, ?, ?, ?, ?, ?, NULL)", -1,
                      &insert_pedestrians_, nullptr);
+  register_row_hash(db_);
+  const std::pair<const char*, sqlite3_stmt**> hashes[] = {
+      {"trials", &hash_trials_}, {"tracking_runs", &hash_tracking_}, {"pedestrian_scores", &hash_pedestrians_}};
+  for (const auto& [table, st] : hashes) {
+    const std::string hash = row_hash_sql(db_, table);
+    if (hash.empty()) continue;  // (a database of an older schema: --resume refuses it before this)
+    const std::string sql = std::string("UPDATE ") + table + " SET row_hash = " + hash + " WHERE rowid = last_insert_rowid()";
+    if (const int rc = sqlite3_prepare_v2(db_, sql.c_str(), -1, st, nullptr); rc != SQLITE_OK)
+      sqlite_failure(db_, rc, path_, "cannot prepare the row hash");
+  }
   // A database resumed from before episodes were recorded lacks their table.
   exec(sqlite::episodes_table_sql());
   sqlite3_prepare_v2(db_, "INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)", -1, &insert_episode_,
@@ -212,7 +223,8 @@ void Recorder::add_episode(int config, int trial, int method, const std::string&
 Recorder::~Recorder() { release(); }
 
 void Recorder::release() {
-  for (sqlite3_stmt** st : {&insert_, &insert_tracking_, &insert_pedestrians_, &insert_episode_}) {
+  for (sqlite3_stmt** st : {&insert_, &insert_tracking_, &insert_pedestrians_, &insert_episode_, &hash_trials_,
+                            &hash_tracking_, &hash_pedestrians_}) {
     sqlite3_finalize(*st);
     *st = nullptr;
   }
@@ -256,7 +268,7 @@ void Recorder::add(const TrialResult& r) {
   sqlite3_bind_int64(st, k++, r.risk_checks);
   sqlite3_bind_int64(st, k++, r.risk_check_hits);
   real(r.risk_check_predicted);
-  finish(st);
+  store(st, hash_trials_);
 }
 
 void Recorder::add(const PedestrianScore& r) {
@@ -271,7 +283,19 @@ void Recorder::add(const PedestrianScore& r) {
     else sqlite3_bind_null(st, k++);
   }
   sqlite3_bind_int64(st, k++, r.faults);
-  finish(st);
+  store(st, hash_pedestrians_);
+}
+
+void Recorder::store(sqlite3_stmt* insert, sqlite3_stmt* hash) {
+  exec("BEGIN");
+  try {
+    finish(insert);
+    if (hash) finish(hash);
+    exec("COMMIT");
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
 }
 
 void Recorder::finish(sqlite3_stmt* st) {
@@ -316,7 +340,7 @@ void Recorder::add(const TrackingRun& r) {
   for (double v : {r.rmse, r.pred1, r.pred5, r.pred10, r.nees, r.nees_in_band, r.step_us}) real(v);
   sqlite3_bind_int(st, k++, r.diverged ? 1 : 0);
   sqlite3_bind_int64(st, k++, r.faults);
-  finish(st);
+  store(st, hash_tracking_);
 }
 
 RecordedRun read_recorded_run(const std::string& path) {

@@ -89,6 +89,11 @@ class Recorder {
   sqlite3_stmt* insert_ = nullptr;
   sqlite3_stmt* insert_tracking_ = nullptr;
   sqlite3_stmt* insert_pedestrians_ = nullptr;
+  // The row_hash of the row just inserted (integrity.hpp), in the same transaction.
+  sqlite3_stmt* hash_trials_ = nullptr;
+  sqlite3_stmt* hash_tracking_ = nullptr;
+  sqlite3_stmt* hash_pedestrians_ = nullptr;
+  void store(sqlite3_stmt* insert, sqlite3_stmt* hash);  // insert + hash as one transaction
   sqlite3_stmt* insert_episode_ = nullptr;
   std::mutex mutex_;
 };

@@ -294,7 +294,6 @@ json completeness(const ExperimentSpec& spec, const RecordedRun& run) {
 
 namespace {
 
-
 std::string real_text(double v) {
   if (!std::isfinite(v)) return "";
   char b[40];
@@ -302,56 +301,7 @@ std::string real_text(double v) {
   return b;
 }
 
-std::string column_text(sqlite3_stmt* st, int c) {
-  switch (sqlite3_column_type(st, c)) {
-    case SQLITE_NULL: return "";
-    case SQLITE_INTEGER: return std::to_string(sqlite3_column_int64(st, c));
-    case SQLITE_FLOAT: return real_text(sqlite3_column_double(st, c));
-    case SQLITE_BLOB: {
-      const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(st, c));
-      const int n = sqlite3_column_bytes(st, c);
-      std::string out;
-      if (std::strcmp(sqlite3_column_name(st, c), "plan_times_ms") == 0) {
-        for (int i = 0; i + 4 <= n; i += 4) {
-          float f;
-          std::memcpy(&f, p + i, sizeof f);
-          char b[32];
-          std::snprintf(b, sizeof b, "%.9g", static_cast<double>(f));
-          out += (out.empty() ? "" : " ") + std::string(b);
-        }
-        return out;
-      }
-      static const char* hex = "0123456789abcdef";
-      for (int i = 0; i < n; ++i) out += {hex[p[i] >> 4], hex[p[i] & 15]};
-      return out;
-    }
-    default: {
-      const unsigned char* t = sqlite3_column_text(st, c);
-      return t ? reinterpret_cast<const char*>(t) : "";
-    }
-  }
-}
-
 }  // namespace
-
-void export_csv(const std::string& path, const std::string& file, bool force) {
-  check_output_target(file, force);  // a FIFO or symbolic link refused before the work
-  (void)read_recorded_run(path);
-  Db db(path, SQLITE_OPEN_READONLY);
-  Stmt st(db.db,
-          "SELECT t.*, c.label AS config_label, m.label AS method_label FROM trials t "
-          "LEFT JOIN configs c ON c.config = t.config LEFT JOIN methods m ON m.method = t.method "
-          "ORDER BY t.config, t.trial, t.method");
-  const int n = sqlite3_column_count(st.st);
-  std::string text;
-  for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(sqlite3_column_name(st.st, c));
-  text += "\r\n";
-  while (st.row()) {
-    for (int c = 0; c < n; ++c) text += (c ? "," : "") + csv_field(column_text(st.st, c));
-    text += "\r\n";
-  }
-  write_output_file(file, text, force);
-}
 
 namespace {
 

@@ -51,9 +51,6 @@ void merge_databases(const std::string& out, const std::vector<std::string>& inp
 /// "first_missing" (up to 20 of them, "config C trial T"), "shard"}.
 json completeness(const ExperimentSpec& spec, const RecordedRun& run);
 
-/// Writes the CSV export of database `db` to `file` (core/input.hpp's
-/// write_output_file: a FIFO, device or symbolic link only with `force`).
-void export_csv(const std::string& db, const std::string& file, bool force = false);
 
 /// Writes the OMPL benchmark logs of database `db` into directory `dir`;
 /// returns the files written.

@@ -228,6 +228,7 @@ void export_study(bool force, const Reader& r, const std::string& file, const st
       std::vector<std::string> h;
       for (int c = 0; c < n; ++c) {
         const std::string name = sqlite3_column_name(st, c);
+        if (name == "row_hash") continue;  // integrity data, not a result
         h.push_back(field(name));
         if (name == a) h.push_back(field(a + "_label"));
         if (name == b) h.push_back(field(b + "_label"));
@@ -238,6 +239,7 @@ void export_study(bool force, const Reader& r, const std::string& file, const st
     std::vector<std::string> row;
     for (int c = 0; c < n; ++c) {
       const std::string name = sqlite3_column_name(st, c);
+      if (name == "row_hash") continue;
       row.push_back(cell(st, c));
       const int i = sqlite3_column_int(st, c);
       if (name == a) row.push_back(field(label_at(l.configs, i)));

@@ -225,10 +225,35 @@ TEST(Integrity, DuplicatedRowsAndRowsOutsideThePlanAreRefused) {
   EXPECT_THAT(r.err, HasSubstr("results.db: damaged: a row outside the experiment's plan (config 1, trial 99, method 2)"));
 }
 
+TEST(Integrity, AValueChangedAfterItWasWrittenIsFound) {
+  const auto dir = fresh_dir("row-hash");
+  const fs::path out = finished_run(dir, "out"), db = out / "results.db";
+  // Every row carries its hash; a summary of the untouched run passes.
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM trials WHERE row_hash IS NULL"), 0);
+  ASSERT_EQ(run_cli("summary " + q(out), dir).status, 0);
+  // One value changed as a tool or a hand would (the page stays valid: quick_check passes).
+  sql(db, "UPDATE trials SET path_length = path_length + 1 WHERE config = 1 AND trial = 2 AND method = 0");
+  for (const std::string& cmd : {"summary " + q(out), "export " + q(out) + " --csv " + q(dir / "x.csv"),
+                                 "merge " + q(dir / "m.db") + " " + q(db), "report " + q(out)}) {
+    const auto r = run_cli(cmd, dir);
+    EXPECT_EQ(r.status, 2) << cmd << "\n" << r.err;
+    expect_one_line(r.err);
+    EXPECT_THAT(r.err, HasSubstr("results.db: damaged: a row of trials changed since it was written (config 1, trial 2, "
+                                 "method 0): its values do not match its row_hash"))
+        << cmd;
+  }
+  // A NULL hash (a row inserted by hand) is found too.
+  const fs::path out2 = finished_run(dir, "out2"), db2 = out2 / "results.db";
+  sql(db2, "UPDATE trials SET row_hash = NULL WHERE config = 0 AND trial = 1 AND method = 1");
+  const auto r = run_cli("summary " + q(out2), dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("changed since it was written (config 0, trial 1, method 1)"));
+}
+
 TEST(Integrity, ResumeAndMergeRefuseAnotherSchemaOrSeedingScheme) {
   const auto dir = fresh_dir("versions");
   const fs::path out = finished_run(dir, "out", "--shard 1/2"), db = out / "results.db";
-  EXPECT_EQ(count(db, "SELECT schema_version FROM experiment"), 2);
+  EXPECT_EQ(count(db, "SELECT schema_version FROM experiment"), 3);
   EXPECT_EQ(count(db, "SELECT seeding_version FROM experiment"), 2);
   sql(db, "UPDATE experiment SET seeding_version = 1");
   auto r = run_cli("run " + q(kTiny) + " -q --shard 1/2 --resume --out " + q(out), dir);
@@ -242,7 +267,7 @@ TEST(Integrity, ResumeAndMergeRefuseAnotherSchemaOrSeedingScheme) {
   sql(db, "ALTER TABLE experiment DROP COLUMN seeding_version; ALTER TABLE experiment DROP COLUMN schema_version");
   r = run_cli("run " + q(kTiny) + " -q --shard 1/2 --resume --out " + q(out), dir);
   EXPECT_EQ(r.status, 2) << r.err;
-  EXPECT_THAT(r.err, HasSubstr("results.db: made under schema version 1, this foresight uses 2"));
+  EXPECT_THAT(r.err, HasSubstr("results.db: made under schema version 1, this foresight uses 3"));
 }
 
 // ---- No SQL from input files ----------------------------------------------

@@ -93,7 +93,9 @@ TEST(Layering, ExperimentFoldersIncludeOneWay) {
     const std::string from = folder_of(rel_from), to = folder_of(inc.target);
     ASSERT_TRUE(ranks().count(from)) << inc.file << ": a folder the layering does not know: " << from;
     ASSERT_TRUE(ranks().count(to)) << inc.file << ":" << inc.line << " includes an unknown folder " << to;
-    EXPECT_TRUE(fs::exists(foresight::testing::source(inc.target)))
+    // (A header CMake generates from NAME.in lives in the build tree.)
+    EXPECT_TRUE(fs::exists(foresight::testing::source(inc.target)) ||
+                fs::exists(foresight::testing::source(inc.target + ".in")))
         << inc.file << ":" << inc.line << " includes a missing " << inc.target;
     const int a = ranks().at(from), b = ranks().at(to);
     EXPECT_TRUE(from == to || b < a)

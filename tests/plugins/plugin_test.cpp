@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <string>
 
 #include "cli.hpp"
@@ -116,9 +117,11 @@ TEST(Plugins, ResumeRefusesAChangedLibrary) {
 }
 
 struct Refused {
+  const char* name;  // the case's name in test lists
   const char* library;
   const char* says;
 };
+void PrintTo(const Refused& r, std::ostream* os) { *os << r.name; }
 
 class RefusedLibraries : public ::testing::TestWithParam<Refused> {};
 
@@ -131,11 +134,12 @@ TEST_P(RefusedLibraries, ExitTwoWithOneLine) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Plugins, RefusedLibraries,
-                         ::testing::Values(Refused{WRONG_ABI_PLUGIN, "built for another foresight"},
-                                           Refused{NOT_A_PLUGIN, "not a foresight plugin library"},
-                                           Refused{DUPLICATE_PLUGIN, "registered twice"},
-                                           Refused{"/nonexistent/lib.so", "no such plugin library"},
-                                           Refused{"/etc/hostname", "cannot load the plugin library"},
-                                           Refused{"/dev/null", "character device"}));
+                         ::testing::Values(Refused{"WrongAbi", WRONG_ABI_PLUGIN, "built for another foresight"},
+                                           Refused{"NotAPlugin", NOT_A_PLUGIN, "not a foresight plugin library"},
+                                           Refused{"DuplicateName", DUPLICATE_PLUGIN, "registered twice"},
+                                           Refused{"Missing", "/nonexistent/lib.so", "no such plugin library"},
+                                           Refused{"NotALibrary", "/etc/hostname", "cannot load the plugin library"},
+                                           Refused{"Device", "/dev/null", "character device"}),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

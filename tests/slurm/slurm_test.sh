@@ -198,7 +198,8 @@ python3 - "$D/work/results/all/results.db" "$D/work/whole/results.db" \
           "$D/work/results/all/summary.json" "$D/work/whole/summary.json" <<'PY' || fail "merged results differ from one run"
 import json, sqlite3, sys
 def timing(name):
-    return "time" in name  # planning_time_ms_*, plan_times_ms, *_time_ms: wall clock
+    # planning_time_ms_*, plan_times_ms, *_time_ms: wall clock; row_hash covers them too
+    return "time" in name or name == "row_hash"
 def rows(path):
     c = sqlite3.connect("file:" + path + "?mode=ro", uri=True)
     cur = c.execute("SELECT * FROM trials")
