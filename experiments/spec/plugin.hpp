@@ -16,7 +16,7 @@
 // registers anything: a library built against another foresight version, or
 // with another C++ ABI (libstdc++'s string ABI, Eigen's static alignment),
 // would otherwise crash inside a virtual call. The tag is text, e.g.
-// "foresight-plugin 1; foresight 0.1.0; cxx11-abi 1; eigen-align 16".
+// "foresight-plugin 2; foresight 0.1.0; cxx11-abi 1; eigen-align 16".
 #pragma once
 
 #include <Eigen/Core>
@@ -26,7 +26,7 @@
 
 /// The plugin interface's own version: bumped when Plugins or a plugin base
 /// class (Estimator, Planner, RiskModel, ...) changes incompatibly.
-#define FORESIGHT_PLUGIN_INTERFACE 1
+#define FORESIGHT_PLUGIN_INTERFACE 2
 
 #define FORESIGHT_PLUGIN_STR2(x) #x
 #define FORESIGHT_PLUGIN_STR(x) FORESIGHT_PLUGIN_STR2(x)

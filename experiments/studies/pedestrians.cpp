@@ -123,6 +123,7 @@ PedestrianSpec load_pedestrians(const std::string& file, const json& doc, const 
   const json scenes = top["scenes"], filters = top["filters"];
   top.erase("scenes");
   top.erase("filters");
+  top.erase("plugins");  // plugin libraries: loaded by the command line before the file is read
   json tune = json::object();
   if (top.contains("tune")) {
     tune = top["tune"];

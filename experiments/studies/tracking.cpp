@@ -216,6 +216,7 @@ TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
   const json scenarios = top["scenarios"], filters = top["filters"];
   top.erase("scenarios");
   top.erase("filters");
+  top.erase("plugins");  // plugin libraries: loaded by the command line before the file is read
   if (top.contains("tune_q")) {
     const json& g = top["tune_q"];
     if (!g.is_array() || g.empty()) input_error(root.child("tune_q"), "expected a non-empty list of q values");

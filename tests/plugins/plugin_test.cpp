@@ -67,6 +67,26 @@ TEST(Plugins, TrackRunsThePluginsEstimator) {
   EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
 }
 
+TEST(Plugins, TheTrackingStudyRunsThePluginsEstimator) {
+  const auto d = fresh_dir("plugin-tracking");
+  auto doc = nlohmann::json::parse(foresight::testing::slurp(source("tests/data/tracking_small.json")));
+  fs::copy_file(LAB_PLUGIN, d / "lab.so");
+  doc["plugins"] = {"lab.so"};  // beside the study file
+  doc["filters"].push_back({{"label", "alpha-beta"}, {"estimator", {{"type", "alpha_beta"}}}});
+  std::ofstream(d / "study.json") << doc.dump(1);
+  const auto r = run_cli("run " + q((d / "study.json").string()) + " --out " + q((d / "out").string()) + " -q", d);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = nlohmann::json::parse(foresight::testing::slurp(d / "out" / "summary.json"));
+  int runs = 0;
+  for (const auto& g : s["groups"])
+    if (g["method"] == "alpha-beta" && g.contains("rmse_mean") && g["rmse_mean"].is_number()) {
+      ++runs;
+      EXPECT_LT(g["rmse_mean"].get<double>(), 2.0) << g.dump();  // it tracks (0.42 = the raw measurements)
+    }
+  EXPECT_EQ(runs, 2);  // both scenarios
+  EXPECT_EQ(scalar(d / "out" / "results.db", "SELECT COUNT(*) FROM plugins"), "1");
+}
+
 TEST(Plugins, ExperimentRunsThePluginsAndRecordsTheLibrary) {
   const auto d = fresh_dir("plugin-run");
   const auto r = run_cli("run " + q(source("examples/plugin/experiment.json")) + " --profile ci --plugin " +
