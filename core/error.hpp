@@ -1,6 +1,6 @@
 // Errors for bad user input (files, JSON, command line).
 //
-// DESIGN.md §3: bad input raises InputError, which names the file and where
+// Bad input raises InputError, which names the file and where
 // in it (line and column, or a JSON pointer); the command line turns it into
 // one line on stderr and exit status 2 before anything is written.
 // Algorithm outcomes (no path, filter faults) are never exceptions.

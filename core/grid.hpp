@@ -1,4 +1,4 @@
-// Cells, moves and the static occupancy grid (DESIGN.md §3).
+// Cells, moves and the static occupancy grid (docs/architecture.md).
 //
 // Cell (x, y): x is the column 0..W-1, y the row 0..H-1, (0, 0) top-left as
 // in MovingAI files. A continuous position p lies in cell

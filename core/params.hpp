@@ -1,4 +1,4 @@
-// Parameter declarations and their validation (DESIGN.md §3, Parameters).
+// Parameter declarations and their validation (docs/experiments.md: every parameter with its range).
 //
 // Each plugin declares its parameters once, as a list of ParamSpec: name,
 // type, default, allowed range, one line of documentation. From that one

@@ -1,4 +1,4 @@
-// Seeded random streams (DESIGN.md §3, Randomness).
+// Seeded random streams (docs/architecture.md, "How a seed travels").
 //
 // There is no global generator. Every stream is derived from
 // (experiment seed, configuration index, trial index, stream name) with

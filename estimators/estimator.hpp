@@ -1,4 +1,4 @@
-// The estimator bank: one filter per obstacle id (DESIGN.md §1).
+// The estimator bank: one filter per obstacle id (docs/architecture.md, "The pipeline").
 //
 // An Estimator tracks `count` obstacles with known ids. Each tick it is
 // stepped once: every tracked filter predicts to the tick, then the

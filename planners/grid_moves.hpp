@@ -1,6 +1,6 @@
 // Moves on the grid shared by the time-aware and incremental planners
 // (space-time A*, SIPP, D* Lite): the neighbour table, the corner rule and
-// the heuristics (DESIGN.md §3, Moves).
+// the heuristics (docs/planners.md).
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The planner contract (STYLE.md, after OMPL's Planner::solve).
+// The planner contract (after OMPL's Planner::solve).
 //
 // A planner is asked to go from the robot's cell at tick t0 to the goal,
 // seeing the world only through a RiskMap, and answers with a status, a path

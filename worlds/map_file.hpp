@@ -1,7 +1,7 @@
 // Map files as foresight Grids: MovingAI `.map` and `.scen`, ROS map_server
 // YAML + PGM/PNG (docs/maps.md).
 //
-// Coordinates (DESIGN.md §3): cell (x, y), x the column, y the row counted
+// Coordinates (docs/architecture.md): cell (x, y), x the column, y the row counted
 // DOWN from the top, (0, 0) top-left.
 // - MovingAI (Sturtevant, "Benchmarks for Grid-Based Pathfinding", IEEE
 //   TCIAIG 4(2), 2012; https://movingai.com/benchmarks/formats.html): the

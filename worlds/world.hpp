@@ -1,4 +1,4 @@
-// The world: the truth of one trial (DESIGN.md §1).
+// The world: the truth of one trial (docs/architecture.md, "The pipeline").
 //
 // A World holds the static grid, the start and goal, and the dynamic
 // obstacles with their motion model. It advances one tick at a time and

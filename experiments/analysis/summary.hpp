@@ -12,7 +12,7 @@
 // failure, Wilcoxon signed-rank for planning time per call and path length,
 // Holm-adjusted per metric across the experiment); experiments/analysis/statistics.hpp
 // has the formulas. Planning times are per planning call over all calls of
-// the group; path length over successful trials. Keys follow DESIGN.md §4
+// the group; path length over successful trials. Keys are listed in docs/experiments.md
 // and docs/experiments.md, "Statistics".
 #pragma once
 
@@ -67,7 +67,7 @@ const std::vector<std::string>& bootstrap_metrics();
 /// when it asks for none.
 double requested_risk_bound(const MethodSpec& method);
 
-/// summary.json: experiment, seed, version, groups (DESIGN.md §4).
+/// summary.json: experiment, seed, version, groups (docs/experiments.md).
 json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& results);
 
 /// summary.md: one table per configuration, then the experiment's `tables`.

@@ -1,4 +1,4 @@
-// The foresight command line (DESIGN.md §4).
+// The foresight command line (docs/experiments.md).
 #include <unistd.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Single-query tools of the command line (DESIGN.md §4, docs/maps.md):
+// Single-query tools of the command line (docs/experiments.md, docs/maps.md):
 //
 //   foresight plan --map FILE --start X,Y --goal X,Y [--planner NAME] [--set k=v]...
 //                  [--connectivity 4|8] [--json]

@@ -6,7 +6,7 @@
 // `episodes(config, trial, method, format, data)` table as format
 // "json-zlib-1": the JSON of episode_json(), zlib-compressed (RFC 1950)
 // (experiments/results/episode_store.hpp).
-// Coordinates are cells (x the column, y the row, DESIGN.md §3), rounded to
+// Coordinates are cells (x the column, y the row), rounded to
 // 1/100 cell; covariances to 1/1000 cell².
 #pragma once
 

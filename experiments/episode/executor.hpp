@@ -3,7 +3,7 @@
 // The robot moves a -> b while every obstacle moves c_i -> d_i (the world's
 // own step, all in the same tick). A collision is b == d_i (same cell) or
 // a == d_i && b == c_i (the robot and an obstacle swap cells), with cells
-// cell_of() of the continuous positions (DESIGN.md §3). The executor also
+// cell_of() of the continuous positions (docs/architecture.md). The executor also
 // keeps the clearance: the smallest Euclidean distance, in cells, between
 // the robot's cell centre after a move and any true obstacle.
 #pragma once

@@ -1,4 +1,4 @@
-// The episode runner: one trial of one method (DESIGN.md §1, §3).
+// The episode runner: one trial of one method (docs/architecture.md, "The pipeline").
 //
 // Tick k, robot in cell a, obstacles at their true positions c_i:
 //   1. the sensor measures every obstacle (noise drawn for all, always);

@@ -41,10 +41,10 @@ struct ConfigSpec {
   int index = 0;
   std::string label;
   std::string variant;  // the variant's label, "" without variants
-  // Random-stream keys (DESIGN.md §3, docs/experiments.md "Seeds"): hashes of
+  // Random-stream keys (docs/experiments.md, "Seeds"): hashes of
   // the resolved world (world stream) and of the world and sensor (sensor,
   // estimator and planner streams), with paths as written in the file. They
-  // stand where DESIGN.md puts the configuration index, so that adding a
+  // stand where the first seeding scheme put the configuration index, so that adding a
   // configuration, a variant or a sweep value, or reordering them, changes
   // no other configuration's trials, and configurations that differ only
   // in their methods or episode see the same worlds and noise (paired).

@@ -1,4 +1,4 @@
-// `foresight track`: a filter over recorded measurements (DESIGN.md §4,
+// `foresight track`: a filter over recorded measurements (docs/experiments.md,
 // docs/track.md).
 //
 // Input CSV with a header naming the columns t,id,x,y (positions) or

@@ -1,4 +1,4 @@
-# tests/bench: Google Benchmarks (DESIGN.md §3, Speed). Every speed claim of
+# tests/bench: Google Benchmarks (docs/performance.md). Every speed claim of
 # docs/performance.md comes from this program:
 #   build-perf/tests/bench/foresight_bench --benchmark_filter=... --benchmark_repetitions=3
 find_package(benchmark REQUIRED)
