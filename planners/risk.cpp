@@ -1,7 +1,9 @@
 #include "planners/risk.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include <boost/math/special_functions/erf.hpp>
@@ -71,16 +73,24 @@ double normal_cdf(double z) { return 0.5 * std::erfc(-z * 0.7071067811865476); }
 
 namespace {
 
-// Phi and phi at z_j = -8 + j / 32, j = 0 .. 512 (normal_cdf_fast).
-constexpr double kTableLo = -8.0, kTableStep = 1.0 / 32.0;
-constexpr int kTableSize = 513;
+// Phi on [z_j, z_j+1], z_j = -8 + j / 32, j = 0 .. 511, as the cubic Hermite
+// interpolant of Phi and phi at the two ends, in Horner form:
+// Phi(z_j + t h) ~ c0 + t (c1 + t (c2 + t c3)), 0 <= t < 1.
+constexpr double kTableLo = -8.0, kTableStep = 1.0 / 32.0, kTableInv = 32.0;
+constexpr int kTableSize = 513;  // knots
+constexpr double kInvSqrt2Pi = 0.3989422804014327;
 struct CdfTable {
-  double f[kTableSize], d[kTableSize];
+  double c[kTableSize - 1][4];
   CdfTable() {
-    for (int j = 0; j < kTableSize; ++j) {
-      const double z = kTableLo + j * kTableStep;
-      f[j] = normal_cdf(z);
-      d[j] = 0.3989422804014327 * std::exp(-0.5 * z * z) * kTableStep;  // phi * h
+    double f0 = normal_cdf(kTableLo), d0 = kInvSqrt2Pi * std::exp(-0.5 * kTableLo * kTableLo) * kTableStep;
+    for (int j = 0; j + 1 < kTableSize; ++j) {
+      const double z = kTableLo + (j + 1) * kTableStep;
+      const double f1 = normal_cdf(z), d1 = kInvSqrt2Pi * std::exp(-0.5 * z * z) * kTableStep;  // phi * h
+      c[j][0] = f0;
+      c[j][1] = d0;
+      c[j][2] = 3.0 * (f1 - f0) - 2.0 * d0 - d1;
+      c[j][3] = 2.0 * (f0 - f1) + d0 + d1;
+      f0 = f1, d0 = d1;
     }
   }
 };
@@ -89,19 +99,34 @@ const CdfTable& cdf_table() {
   return t;
 }
 
-}  // namespace
-
-double normal_cdf_fast(double z) {
-  const CdfTable& tb = cdf_table();
-  const double u = (z - kTableLo) * (1.0 / kTableStep);
+inline double cdf_fast(const CdfTable& tb, double z) {
+  const double u = (z - kTableLo) * kTableInv;
   if (!(u > 0.0)) return 0.0;  // z <= -8 (and NaN): Phi(-8) = 6e-16
   if (u >= kTableSize - 1) return 1.0;
   const int j = static_cast<int>(u);
-  const double t = u - j, t2 = t * t, t3 = t2 * t;
-  // Cubic Hermite on [z_j, z_j+1] from the values and the slopes (phi * h).
-  return tb.f[j] * (2 * t3 - 3 * t2 + 1) + tb.d[j] * (t3 - 2 * t2 + t) +
-         tb.f[j + 1] * (3 * t2 - 2 * t3) + tb.d[j + 1] * (t3 - t2);
+  const double t = u - j;
+  const double* c = tb.c[j];
+  return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
 }
+
+// cdf_fast at table coordinate u = (z + 8) * 32 for finite u, without
+// branches: u clamped to [0, 512), the interval j = floor(u) found by
+// rounding u - 1/2 to an integer with the 1.5 * 2^52 trick (t = u - j is in
+// [0, 1]; at an integer u either neighbouring interval, equal to rounding).
+inline double cdf_at(const CdfTable& tb, double u) {
+  constexpr double kTop = kTableSize - 1.0 - 1e-9, kMagic = 6755399441055744.0;
+  u = u > 0.0 ? u : 0.0;
+  u = u < kTop ? u : kTop;
+  const double s = (u - 0.5) + kMagic;
+  const auto j = static_cast<size_t>(std::bit_cast<std::int64_t>(s) - std::bit_cast<std::int64_t>(kMagic));
+  const double t = u - (s - kMagic);
+  const double* c = tb.c[j];
+  return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+}
+
+}  // namespace
+
+double normal_cdf_fast(double z) { return cdf_fast(cdf_table(), z); }
 
 double truncation_sigmas(double t) {
   // Models call this with one value per build: keep the last answer (per thread).
@@ -184,33 +209,136 @@ void axis_box(double m, double sd, double r, double e, int n, int& lo, int& hi) 
   hi = std::min(n - 1, static_cast<int>(std::floor(m + reach)));
 }
 
-// Masses of one axis's cells lo..hi into out[0 .. hi - lo] (fast Phi).
-void axis_masses(double m, double var, double e, int lo, int hi, std::vector<double>& out) {
-  out.resize(static_cast<size_t>(hi - lo + 1));
-  if (var < kPointVariance) {
-    for (int x = lo; x <= hi; ++x) out[static_cast<size_t>(x - lo)] = (m >= x - 0.5 - e && m < x + 0.5 + e) ? 1.0 : 0.0;
-    return;
-  }
-  const double inv = 1.0 / std::sqrt(var);
-  if (e == 0.0) {  // shared edges
-    double prev = normal_cdf_fast((lo - 0.5 - m) * inv);
-    for (int x = lo; x <= hi; ++x) {
-      const double next = normal_cdf_fast((x + 0.5 - m) * inv);
-      out[static_cast<size_t>(x - lo)] = std::max(0.0, next - prev);
-      prev = next;
+// Scratch of at least n doubles (grows, never shrinks: no allocation once sized).
+double* scratch(std::vector<double>& v, size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// Masses of one axis's cells lo..hi of N(m, sd^2) (fast Phi; sd = 0: a
+// point), times `scale`, each capped at 1, into out[0 .. hi - lo].
+void axis_masses(const CdfTable& tb, double m, double sd, double e, int lo, int hi, double scale,
+                 double* out) {
+  const int n = hi - lo + 1;
+  const double cap = std::min(1.0, scale);
+  if (sd == 0.0) {
+    for (int i = 0; i < n; ++i) {
+      const int x = lo + i;
+      out[i] = (m >= x - 0.5 - e && m < x + 0.5 + e) ? cap : 0.0;
     }
     return;
   }
-  for (int x = lo; x <= hi; ++x)
-    out[static_cast<size_t>(x - lo)] =
-        std::max(0.0, normal_cdf_fast((x + 0.5 + e - m) * inv) - normal_cdf_fast((x - 0.5 - e - m) * inv));
+  const double du = kTableInv / sd;  // table coordinate per cell
+  if (e == 0.0) {  // shared edges, at u0 + i du: their CDFs first, then differences
+    const double u0 = (lo - 0.5 - m) * du - kTableLo * kTableInv;
+    for (int i = 0; i <= n; ++i) out[i] = cdf_at(tb, u0 + i * du);
+    for (int i = 0; i < n; ++i) {
+      const double d = out[i + 1] - out[i];
+      out[i] = std::min(cap, scale * (d > 0.0 ? d : 0.0));
+    }
+    return;
+  }
+  const double ua = (lo - 0.5 - e - m) * du - kTableLo * kTableInv, w = (1.0 + 2.0 * e) * du;
+  for (int i = 0; i < n; ++i) {
+    const double d = cdf_at(tb, ua + i * du + w) - cdf_at(tb, ua + i * du);
+    out[i] = std::min(cap, scale * (d > 0.0 ? d : 0.0));
+  }
+}
+
+// ---- The Mehler (tetrachoric) series for a correlated cell (see the header) --
+
+constexpr double kCramer = 0.7515;  // >= 2 k^2 / pi = 0.75143, k = 1.086435 (Cramer's inequality)
+
+// Terms N beyond the product that bring the tail bound kCramer |rho|^(N+1) /
+// ((N + 1) (1 - |rho|)) to kSeriesTolerance or below; -1 when more than
+// kSeriesTerms would be needed (the exact path then).
+int series_terms(double a) {
+  if (!(a < 1.0)) return -1;
+  double pw = 1.0;
+  for (int n = 0; n <= kSeriesTerms; ++n) {
+    pw *= a;
+    if (kCramer * pw / ((n + 1) * (1.0 - a)) <= kSeriesTolerance) return n;
+  }
+  return -1;
+}
+
+// Phi(z) (fast) and g_{n-1}(z) = He_{n-1}(z) phi(z), n = 1 .. nt - 1, into out[0 .. nt - 1].
+void edge_terms(const CdfTable& tb, double z, int nt, double* out) {
+  out[0] = cdf_fast(tb, z);
+  if (!(std::abs(z) < 38.7)) {  // phi(z) = 0 in double (and no inf * 0)
+    for (int n = 1; n < nt; ++n) out[n] = 0.0;
+    return;
+  }
+  const double d = kInvSqrt2Pi * std::exp(-0.5 * z * z);
+  double prev = 0.0, he = 1.0;  // He_{n-2}, He_{n-1}
+  for (int n = 1; n < nt; ++n) {
+    out[n] = he * d;
+    const double next = z * he - (n - 1) * prev;
+    prev = he, he = next;
+  }
+}
+
+// One axis's series factors for cells lo..hi: out[(x - lo) nt + n] = scale[n] *
+// (E_n(b) - E_n(a)), E_0 = Phi, E_n = g_{n-1}, [a, b] the cell widened by e in
+// standard units. `edge` is scratch for 2 nt doubles.
+void axis_series(const CdfTable& tb, double m, double sd, double e, int lo, int hi, int nt,
+                 const double* scale, double* edge, double* out) {
+  const double inv = 1.0 / sd;
+  double* ea = edge;
+  double* eb = edge + nt;
+  if (e == 0.0) edge_terms(tb, (lo - 0.5 - m) * inv, nt, ea);
+  for (int x = lo; x <= hi; ++x) {
+    if (e != 0.0) edge_terms(tb, (x - 0.5 - e - m) * inv, nt, ea);
+    edge_terms(tb, (x + 0.5 + e - m) * inv, nt, eb);
+    double* o = out + static_cast<size_t>(x - lo) * static_cast<size_t>(nt);
+    for (int n = 0; n < nt; ++n) o[n] = scale[n] * (eb[n] - ea[n]);
+    if (e == 0.0) std::swap(ea, eb);
+  }
+}
+
+// rho^n / n! times `weight`, n = 0 .. nt - 1.
+void series_scale(double rho, double weight, int nt, double* out) {
+  double c = weight;
+  for (int n = 0; n < nt; ++n) {
+    out[n] = c;
+    c *= rho / (n + 1);
+  }
 }
 
 }  // namespace
 
-// Visits the cells of one component's box with their mass: put(index, mass).
-// `into` == nullptr: multiplies (1 - weight * mass) into `layer`; else adds
-// weight * mass into into[(y - by) * bw + (x - bx)] (a mixture's box).
+double rect_mass_fast(const Vec2& m, const Mat2& c, double x0, double x1, double y0, double y1) {
+  if (!(x1 > x0) || !(y1 > y0)) return 0.0;
+  const double vx = c(0, 0), vy = c(1, 1);
+  if (vx < kPointVariance || vy < kPointVariance) return rect_mass(m, c, x0, x1, y0, y1);
+  const double sx = std::sqrt(vx), sy = std::sqrt(vy);
+  const double rho = c(0, 1) / (sx * sy);
+  const CdfTable& tb = cdf_table();
+  if (std::abs(rho) < kDiagonalRho) {
+    const double mx = std::max(0.0, cdf_fast(tb, (x1 - m.x()) / sx) - cdf_fast(tb, (x0 - m.x()) / sx));
+    const double my = std::max(0.0, cdf_fast(tb, (y1 - m.y()) / sy) - cdf_fast(tb, (y0 - m.y()) / sy));
+    return std::min(1.0, mx) * std::min(1.0, my);
+  }
+  const int n = series_terms(std::abs(rho));
+  if (n < 0) return rect_mass(m, c, x0, x1, y0, y1);
+  const int nt = n + 1;
+  double scale[kSeriesTerms + 1], a[kSeriesTerms + 1], b[kSeriesTerms + 1], ea[kSeriesTerms + 1],
+      eb[kSeriesTerms + 1];
+  series_scale(rho, 1.0, nt, scale);
+  edge_terms(tb, (x0 - m.x()) / sx, nt, ea);
+  edge_terms(tb, (x1 - m.x()) / sx, nt, eb);
+  for (int j = 0; j < nt; ++j) a[j] = scale[j] * (eb[j] - ea[j]);
+  edge_terms(tb, (y0 - m.y()) / sy, nt, ea);
+  edge_terms(tb, (y1 - m.y()) / sy, nt, eb);
+  for (int j = 0; j < nt; ++j) b[j] = eb[j] - ea[j];
+  double v = 0.0;
+  for (int j = 0; j < nt; ++j) v += a[j] * b[j];
+  return std::clamp(v, 0.0, 1.0);
+}
+
+// Visits the cells of one component's box with their weighted mass v:
+// `into` == nullptr: multiplies (1 - v) into `layer`; else adds v into
+// into[(y - by) * bw + (x - bx)] (a mixture's box).
 void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double weight,
                         float* layer, double* into) {
   const Grid& g = *grid_;
@@ -223,44 +351,92 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
   axis_box(m.x(), sx, r, e, g.width(), x0, x1);
   axis_box(m.y(), sy, r, e, g.height(), y0, y1);
   if (x0 > x1 || y0 > y1) return;
-  // The mixture box origin and width are passed through mix_bx_ etc.
+  // The mixture box origin and width (stamp_obstacle sets them).
   const int bx = mix_x0_, by = mix_y0_, bw = mix_w_;
-  auto put = [&](int x, int y, double mass) {
+  auto put = [&](int x, int y, double v) {  // v: weighted mass
     if (into) {
-      into[(y - by) * bw + (x - bx)] += weight * mass;
+      into[(y - by) * bw + (x - bx)] += v;
     } else {
       float& f = layer[y * w + x];
-      f = static_cast<float>(static_cast<double>(f) * (1.0 - std::min(1.0, weight * mass)));
+      f = static_cast<float>(static_cast<double>(f) * (1.0 - std::min(1.0, v)));
     }
   };
+  const CdfTable& tb = cdf_table();
+  const size_t nx = static_cast<size_t>(x1 - x0 + 1), ny = static_cast<size_t>(y1 - y0 + 1);
   const double rho = (px || py) ? 0.0 : c(0, 1) / (sx * sy);
   if (std::abs(rho) < kDiagonalRho || std::abs(rho) >= 1.0) {
-    axis_masses(m.x(), vx, e, x0, x1, ex_);
-    axis_masses(m.y(), vy, e, y0, y1, ey_);
-    for (int y = y0; y <= y1; ++y) {
-      const double my = ey_[static_cast<size_t>(y - y0)];
-      if (my <= 0.0) continue;
-      if (!into) {  // the hot loop, written out
+    // The product: weight * mx <= 1 and my <= 1, so their product needs no cap.
+    double* mx = scratch(ex_, nx + 2) + 1;  // room for a padded cell on either side
+    double* my = scratch(ey_, ny + 1);
+    axis_masses(tb, m.x(), sx, e, x0, x1, weight, mx);
+    axis_masses(tb, m.y(), sy, e, y0, y1, 1.0, my);
+    if (!into) {
+      // Rows in pairs of cells (two lanes; a padded cell has mass 0 and
+      // multiplies by exactly 1): one more cell inside the grid when odd.
+      int a = x0, b = x1;
+      if ((b - a) % 2 == 0) {
+        if (b + 1 < w) {
+          mx[++b - x0] = 0.0;
+        } else if (a > 0) {
+          --a;
+          --mx;
+          mx[0] = 0.0;
+        }
+      }
+      const double* wx = mx - a;
+      for (int y = y0; y <= y1; ++y) {
+        const double wy = my[y - y0];
+        if (wy <= 0.0) continue;
         float* row = layer + y * w;
-        const double* mx = ex_.data() - x0;
-        for (int x = x0; x <= x1; ++x)
-          row[x] = static_cast<float>(static_cast<double>(row[x]) * (1.0 - std::min(1.0, weight * mx[x] * my)));
-      } else {
-        for (int x = x0; x <= x1; ++x) put(x, y, ex_[static_cast<size_t>(x - x0)] * my);
+        int x = a;
+        for (; x < b; x += 2) {  // the hot loop
+          row[x] = static_cast<float>(static_cast<double>(row[x]) * (1.0 - wx[x] * wy));
+          row[x + 1] = static_cast<float>(static_cast<double>(row[x + 1]) * (1.0 - wx[x + 1] * wy));
+        }
+        if (x == b) row[x] = static_cast<float>(static_cast<double>(row[x]) * (1.0 - wx[x] * wy));
+      }
+      return;
+    }
+    for (int y = y0; y <= y1; ++y) {
+      const double wy = my[y - y0];
+      if (wy <= 0.0) continue;
+      for (int x = x0; x <= x1; ++x) put(x, y, mx[x - x0] * wy);
+    }
+    return;
+  }
+  const int n = series_terms(std::abs(rho));
+  if (n >= 0) {  // correlated, the series: sum_n ax_n(x) by_n(y) per cell
+    const int nt = n + 1;
+    const size_t st = static_cast<size_t>(nt);
+    double scale[kSeriesTerms + 1], one[kSeriesTerms + 1];
+    series_scale(rho, weight, nt, scale);
+    std::fill(one, one + nt, 1.0);
+    double* ax = scratch(ex_, nx * st);
+    double* ay = scratch(ey_, ny * st);
+    double* edge = scratch(edge_, 2 * st);
+    axis_series(tb, m.x(), sx, e, x0, x1, nt, scale, edge, ax);
+    axis_series(tb, m.y(), sy, e, y0, y1, nt, one, edge, ay);
+    const double cap = std::min(weight, 1.0);
+    for (int y = y0; y <= y1; ++y) {
+      const double* b = ay + static_cast<size_t>(y - y0) * st;
+      for (int x = x0; x <= x1; ++x) {
+        const double* a = ax + static_cast<size_t>(x - x0) * st;
+        double v = 0.0;
+        for (int j = 0; j < nt; ++j) v += a[j] * b[j];
+        if (v > 0.0) put(x, y, std::min(v, cap));
       }
     }
     return;
   }
-  // Correlated: Phi2 at the corners, shared between cells when e = 0.
+  // Strongly correlated: Phi2 at the corners (exact), shared between cells when e = 0.
   const double ix = 1.0 / sx, iy = 1.0 / sy;
   if (e == 0.0) {
-    const size_t nx = static_cast<size_t>(x1 - x0 + 2);
-    ex_.resize(2 * nx);
-    double* lo = ex_.data();
-    double* hi = ex_.data() + nx;
+    const size_t nc = nx + 1;
+    double* lo = scratch(ex_, 2 * nc);
+    double* hi = lo + nc;
     auto corners = [&](double* row, int y) {  // Phi2 at (x - 1/2, y + 1/2), x = x0 .. x1 + 1
       const double k = (y + 0.5 - m.y()) * iy;
-      for (size_t j = 0; j < nx; ++j)
+      for (size_t j = 0; j < nc; ++j)
         row[j] = bivariate_normal_cdf((x0 - 0.5 + static_cast<double>(j) - m.x()) * ix, k, rho);
     };
     corners(lo, y0 - 1);
@@ -269,7 +445,7 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
       for (int x = x0; x <= x1; ++x) {
         const size_t j = static_cast<size_t>(x - x0);
         const double v = hi[j + 1] - hi[j] - lo[j + 1] + lo[j];
-        if (v > 0.0) put(x, y, std::min(1.0, v));
+        if (v > 0.0) put(x, y, weight * std::min(1.0, v));
       }
       std::swap(lo, hi);
     }
@@ -281,7 +457,7 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
       const double k0 = (y - 0.5 - e - m.y()) * iy, k1 = (y + 0.5 + e - m.y()) * iy;
       const double v = bivariate_normal_cdf(h1, k1, rho) - bivariate_normal_cdf(h0, k1, rho) -
                        bivariate_normal_cdf(h1, k0, rho) + bivariate_normal_cdf(h0, k0, rho);
-      if (v > 0.0) put(x, y, std::min(1.0, v));
+      if (v > 0.0) put(x, y, weight * std::min(1.0, v));
     }
 }
 

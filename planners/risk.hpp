@@ -43,20 +43,39 @@
 //   p_i(cell) = P(X in [x - 1/2 - e, x + 1/2 + e] x [y - 1/2 - e, y + 1/2 + e]).
 // - Diagonal C (|rho| < kDiagonalRho): a product of two normal CDF
 //   differences, Phi taken from a table of Phi and phi at steps h = 1/32 on
-//   [-8, 8] with cubic Hermite interpolation: |error of Phi| <= h^4/384 *
-//   max|Phi''''| = 3.5e-9 (max|phi'''| = 1.38), so a cell's mass is off by at
-//   most 1.5e-8 (normal_cdf_fast is checked against erfc in the tests).
-//   Treating |rho| < kDiagonalRho = 1e-6 as 0 adds at most (2/pi) |rho| /
-//   sqrt(1 - rho^2) < 7e-7 (d Phi2 / d rho = phi2 <= 1 / (2 pi sqrt(1 -
-//   rho^2)), at each of the 4 corners).
-// - Correlated C: exact, by inclusion-exclusion of the bivariate normal CDF
-//   at the 4 corners, Phi2(h, k; rho) = (Phi(h) + Phi(k)) / 2 - T(h, a_h) -
-//   T(k, a_k) - beta (Owen, Ann. Math. Statist. 27(4), 1956, eq. 3.1), with
-//   Owen's T from Boost.Math (Patefield & Tandy, J. Stat. Softw. 5(5), 2000;
-//   near double precision): a cell's mass is off by < 1e-12 (the 4-term
-//   difference's rounding; tests: Monte Carlo with 10^6 samples and the
-//   closed forms). Corners shared by neighbouring cells are evaluated once.
-//   It costs several times the diagonal path per cell (docs/performance.md).
+//   [-8, 8] with cubic Hermite interpolation (in Horner form): |error of
+//   Phi| <= h^4/384 * max|Phi''''| = 3.5e-9 (max|phi'''| = 1.38), so a
+//   cell's mass is off by at most 1.5e-8 (normal_cdf_fast is checked against
+//   erfc in the tests). Treating |rho| < kDiagonalRho = 1e-6 as 0 adds at
+//   most (2/pi) |rho| / sqrt(1 - rho^2) < 7e-7 (d Phi2 / d rho = phi2 <= 1 /
+//   (2 pi sqrt(1 - rho^2)), at each of the 4 corners). Cost: O(w + h) Phi
+//   per stamp of w x h cells, one multiply per cell.
+// - Correlated C, |rho| up to about 0.42: the Mehler (tetrachoric) series,
+//   phi2(x, y; rho) = phi(x) phi(y) sum_n rho^n / n! He_n(x) He_n(y) (He the
+//   probabilists' Hermite polynomials; Kendall & Stuart, The Advanced Theory
+//   of Statistics, vol. 2, 1979), integrated over the cell [h0, h1] x [k0, k1]
+//   in standard units: since d/dz (He_{n-1} phi) = -He_n phi,
+//     mass = sum_{n>=0} rho^n / n! A_n B_n,  A_0 = Phi(h1) - Phi(h0),
+//     A_n = g_{n-1}(h1) - g_{n-1}(h0), g_m = He_m phi (B_n likewise in k):
+//   separable, so a stamp costs O(N (w + h)) edge terms and N + 1 multiply-
+//   adds per cell. Tail bound: Cramer's inequality |He_m(z)| <= k sqrt(m!)
+//   e^(z^2/4), k = 1.086435 (Abramowitz & Stegun 22.14.17, with He_m(z) =
+//   2^(-m/2) H_m(z / sqrt 2)), gives |g_m| <= k sqrt(m!) / sqrt(2 pi), so
+//   term n is at most (2 k^2 / pi) |rho|^n / n and the terms after N sum to
+//   at most 0.7515 |rho|^(N+1) / ((N + 1) (1 - |rho|)). N is the smallest
+//   with that bound <= kSeriesTolerance = 1e-9, if N <= kSeriesTerms = 20
+//   (|rho| <= 0.42); a cell's mass is then off by at most 1.5e-8 (fast Phi
+//   in A_0 B_0) + 1e-9 (tests: rect_mass_fast against rect_mass on seeded
+//   random covariances, and Monte Carlo).
+// - Correlated C beyond the series: exact, by inclusion-exclusion of the
+//   bivariate normal CDF at the 4 corners, Phi2(h, k; rho) = (Phi(h) +
+//   Phi(k)) / 2 - T(h, a_h) - T(k, a_k) - beta (Owen, Ann. Math. Statist.
+//   27(4), 1956, eq. 3.1), with Owen's T from Boost.Math (Patefield & Tandy,
+//   J. Stat. Softw. 5(5), 2000; near double precision): a cell's mass is off
+//   by < 1e-12 (the 4-term difference's rounding; tests: Monte Carlo with
+//   10^6 samples and the closed forms). Corners shared by neighbouring cells
+//   are evaluated once. It costs tens of times the diagonal path per cell
+//   (docs/performance.md).
 // - A mixture forecast (core/forecast.hpp, components(k, i) > 1) gives the
 //   weighted sum of its components' masses, p_i = sum_j w_j p_ij.
 // - Truncation: a component is stamped only on the cells that meet the box
@@ -181,7 +200,7 @@ class RiskMap {
     const int l = k < last_ ? k : last_;
     return static_cast<size_t>(l) * static_cast<size_t>(size_) + static_cast<size_t>(index);
   }
-  void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double truncation, double weight,
+  void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double sigmas, double weight,
                  float* layer, double* into);
 
   const Grid* grid_ = nullptr;
@@ -196,7 +215,8 @@ class RiskMap {
   std::vector<float> free_;       // layers x cells: prod_i (1 - p_i)
   std::vector<double> mix_;       // one mixture obstacle's mass over its box
   int mix_x0_ = 0, mix_y0_ = 0, mix_w_ = 0;  // that box's origin and width
-  std::vector<double> ex_, ey_;   // per-axis edge CDFs / cell masses of one component
+  std::vector<double> ex_, ey_;   // per-axis cell masses / series factors / corner CDFs of one component
+  std::vector<double> edge_;      // the series' edge terms of one axis
   mutable std::uint64_t revision_ = 0;  // 0: not assigned since the last change
 };
 
@@ -217,6 +237,10 @@ double chi2_2dof(double p);
 // ---- Gaussian masses: the exact forms and the fast one the layers use -----
 /// |rho| below which a covariance counts as diagonal (error bound in the header).
 inline constexpr double kDiagonalRho = 1e-6;
+/// Bound on the Mehler series' truncated tail per cell, and the most terms
+/// after the product it may take before the exact path is used instead.
+inline constexpr double kSeriesTolerance = 1e-9;
+inline constexpr int kSeriesTerms = 20;
 /// A variance below this (cells^2) makes that axis a point.
 inline constexpr double kPointVariance = 1e-18;
 /// Standard normal CDF, exact (erfc).
@@ -231,6 +255,10 @@ double bivariate_normal_cdf(double h, double k, double rho);
 /// Mass of N(mean, cov) over [x0, x1] x [y0, y1], exact (erfc or Owen's T);
 /// a variance below kPointVariance makes that axis a point.
 double rect_mass(const Vec2& mean, const Mat2& cov, double x0, double x1, double y0, double y1);
+/// The same mass as the probability layers compute it: the fast Phi product
+/// (|rho| < kDiagonalRho), the Mehler series (|rho| <= ~0.42), else exact
+/// (rect_mass); error bounds in the header.
+double rect_mass_fast(const Vec2& mean, const Mat2& cov, double x0, double x1, double y0, double y1);
 /// Mass over cell c widened by `extent` on each side.
 inline double cell_mass(const Vec2& mean, const Mat2& cov, Cell c, double extent = 0.0) {
   return rect_mass(mean, cov, c.x - 0.5 - extent, c.x + 0.5 + extent, c.y - 0.5 - extent,

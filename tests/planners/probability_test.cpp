@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include <Eigen/Cholesky>
 #include <boost/random/normal_distribution.hpp>
@@ -71,7 +72,9 @@ TEST(CellMass, DiagonalIsAProductOfCdfDifferences) {
 
 // Monte Carlo with 10^6 seeded samples: every cell of a 7 x 7 window within
 // 5 standard errors (sqrt(p (1 - p) / n)) plus the method's stated error.
-void against_monte_carlo(const Vec2& m, const Mat2& c, double extent, std::uint64_t seed) {
+// `mass` gives the method's mass of a cell (default: the exact cell_mass).
+void against_monte_carlo(const Vec2& m, const Mat2& c, double extent, std::uint64_t seed,
+                         const std::function<double(Cell)>& mass = {}) {
   constexpr int kN = 1000000, kR = 3;
   const Cell mc = cell_of(m);
   std::vector<int> hits((2 * kR + 1) * (2 * kR + 1), 0);
@@ -93,7 +96,8 @@ void against_monte_carlo(const Vec2& m, const Mat2& c, double extent, std::uint6
   for (int dy = -kR; dy <= kR; ++dy)
     for (int dx = -kR; dx <= kR; ++dx) {
       const double mc_p = hits[static_cast<size_t>((dy + kR) * (2 * kR + 1) + dx + kR)] / double(kN);
-      const double p = cell_mass(m, c, {mc.x + dx, mc.y + dy}, extent);
+      const Cell cell{mc.x + dx, mc.y + dy};
+      const double p = mass ? mass(cell) : cell_mass(m, c, cell, extent);
       total += p;
       const double se = std::sqrt(std::max(p * (1 - p), 1e-12) / kN);
       EXPECT_NEAR(p, mc_p, 5 * se + 1e-6) << "cell " << dx << "," << dy << " rho "
@@ -111,6 +115,108 @@ TEST(CellMass, CorrelatedAgainstMonteCarlo) {
 TEST(CellMass, ExtentAgainstMonteCarlo) {
   against_monte_carlo(Vec2(1.2, 2.7), cov_of(0.6, 0.4, 0.0), 0.3, 4);
   against_monte_carlo(Vec2(1.2, 2.7), cov_of(0.6, 0.4, -0.5), 0.3, 5);
+}
+
+// Cramer's inequality, the premise of the Mehler series' tail bound
+// (planners/risk.hpp): |He_m(z)| phi(z) <= k sqrt(m!) / sqrt(2 pi), k = 1.086435.
+TEST(CellMass, HermiteFunctionsObeyCramersBound) {
+  double closest = 0.0;
+  for (double z = -12.0; z <= 12.0; z += 1e-3) {
+    const double phi = std::exp(-0.5 * z * z) / std::sqrt(2 * kPi);
+    double prev = 0.0, he = 1.0, fact = 1.0;  // He_{m-1}, He_m, m!
+    for (int m = 0; m <= kSeriesTerms; ++m) {
+      const double bound = 1.086435 * std::sqrt(fact) / std::sqrt(2 * kPi);
+      ASSERT_LE(std::abs(he) * phi, bound) << "m " << m << " z " << z;
+      closest = std::max(closest, std::abs(he) * phi / bound);
+      const double next = z * he - m * prev;
+      prev = he, he = next, fact *= m + 1;
+    }
+  }
+  EXPECT_GT(closest, 0.9);  // the constant is nearly attained
+}
+
+// The layers' fast masses (rect_mass_fast: the tabulated-Phi product, the
+// Mehler series, the exact path) against the exact rect_mass on seeded random
+// Gaussians and cells, within the bounds the header states for each path.
+TEST(CellMass, FastPathsWithinTheirBoundsOfTheExactMass) {
+  Rng rng(11);
+  boost::random::uniform_real_distribution<double> u(0.0, 1.0);
+  const double rhos[] = {0.0, 3e-7, 9e-7, 1.5e-6, 1e-5, 1e-4, 1e-3, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.42, 0.45, 0.7, 0.95};
+  double worst_series = 0.0, worst_diag = 0.0;
+  int series = 0;
+  for (double r0 : rhos)
+    for (double sign : {1.0, -1.0})
+      for (int trial = 0; trial < 200; ++trial) {
+        const double sx = 0.05 + 3.0 * u(rng), sy = 0.05 + 3.0 * u(rng);
+        const double rho = sign * r0 * (trial % 2 ? 1.0 : 0.97 + 0.03 * u(rng));
+        const Mat2 c = cov_of(sx, sy, rho);
+        const Vec2 m(10.0 * u(rng), 10.0 * u(rng));
+        const double e = trial % 3 == 0 ? 0.25 : 0.0;
+        // A cell within about 3 sigmas of the mean.
+        const int x = static_cast<int>(std::floor(m.x() + (6.0 * u(rng) - 3.0) * sx + 0.5));
+        const int y = static_cast<int>(std::floor(m.y() + (6.0 * u(rng) - 3.0) * sy + 0.5));
+        const double x0 = x - 0.5 - e, x1 = x + 0.5 + e, y0 = y - 0.5 - e, y1 = y + 0.5 + e;
+        const double exact = rect_mass(m, c, x0, x1, y0, y1);
+        const double err = std::abs(rect_mass_fast(m, c, x0, x1, y0, y1) - exact);
+        const double a = std::abs(rho);
+        if (a < kDiagonalRho) {  // the product: fast Phi + treating rho as 0
+          const double rho_term = a == 0.0 ? 0.0 : (2 / kPi) * a / std::sqrt(1 - a * a);
+          ASSERT_LE(err, 1.5e-8 + rho_term + 1e-15) << rho << " " << sx << " " << sy;
+          // (rect_mass itself treats |rho| < kDiagonalRho as 0: only the Phi error shows)
+          worst_diag = std::max(worst_diag, err);
+        } else if (a <= 0.42) {  // the series
+          ASSERT_LE(err, 1.5e-8 + kSeriesTolerance) << rho << " " << sx << " " << sy << " at " << x << "," << y;
+          worst_series = std::max(worst_series, err);
+          ++series;
+        } else if (a >= 0.43) {  // exact, the same function
+          ASSERT_LE(err, 1e-12) << rho;
+        }
+      }
+  EXPECT_GT(series, 2000);
+  EXPECT_GT(worst_series, 0.0);  // it is not the exact path
+  EXPECT_GT(worst_diag, 0.0);
+  // The series alone, against exact with Phi exact too: within kSeriesTolerance
+  // where the fast Phi's error cannot hide it (a cell at the mean, rho 0.4).
+  const Mat2 c = cov_of(1.0, 1.0, 0.4);
+  EXPECT_NEAR(rect_mass_fast(Vec2(0, 0), c, -0.5, 0.5, -0.5, 0.5), rect_mass(Vec2(0, 0), c, -0.5, 0.5, -0.5, 0.5),
+              1.5e-8 + kSeriesTolerance);
+}
+
+TEST(CellMass, SeriesAgainstMonteCarlo) {
+  for (const double rho : {0.3, -0.15}) {
+    const Vec2 m(4.3, 2.2);
+    const Mat2 c = cov_of(0.7, 0.5, rho);
+    against_monte_carlo(m, c, 0.0, 6, [&](Cell q) {
+      return rect_mass_fast(m, c, q.x - 0.5, q.x + 0.5, q.y - 0.5, q.y + 0.5);
+    });
+  }
+}
+
+// A layer stamped without truncation (1e-12) equals the exact masses within
+// float storage (6e-8) and the fast paths' 1.6e-8, on every path and at the
+// grid's edges (rows padded to pairs of cells).
+TEST(ProbabilityLayer, StampWithoutTruncationEqualsExactMass) {
+  Grid g(31, 12);
+  RiskMap m;
+  Rng rng(9);
+  boost::random::uniform_real_distribution<double> pos(-1.0, 32.0), sd(0.02, 2.0), coin(0, 1);
+  const double rhos[] = {0.0, 0.0, 5e-7, 0.02, 0.2, 0.4, -0.3, 0.8};
+  for (int trial = 0; trial < 80; ++trial) {
+    const Vec2 mean(pos(rng), pos(rng) * 0.4);
+    const double rho = rhos[trial % 8];
+    const Mat2 c = cov_of(sd(rng), sd(rng), rho);
+    const double extent = coin(rng) < 0.3 ? 0.25 : 0.0;
+    m.reset(g, 1);
+    m.enable_probability();
+    m.stamp_gaussian(mean, c, extent, 1e-12, 0);
+    for (int y = 0; y < g.height(); ++y)
+      for (int x = 0; x < g.width(); ++x) {
+        const double want = cell_mass(mean, c, {x, y}, extent);
+        const double shortcut = std::abs(rho) < kDiagonalRho ? (2 / kPi) * std::abs(rho) : 0.0;
+        ASSERT_NEAR(m.probability(g.index(x, y), 0), want, 8e-8 + shortcut)
+            << trial << " rho " << rho << " at " << x << "," << y;
+      }
+  }
 }
 
 // The layer's stamped masses against cell_mass (exact) on a grid.
