@@ -111,6 +111,45 @@ void planning_figures(const json& s, const fs::path& db, std::vector<Figure>& ou
                    }});
   }
 
+  // Calibration (summary.json "calibration", experiments/episode/calibration.hpp):
+  // per method with probability layers, the realised collision frequency of
+  // checked plans (Wilson whiskers) beside the mean predicted risk and the
+  // requested bound: a method that promises 5 % and collides 20 % shows it.
+  auto calibrated = std::make_shared<std::vector<std::pair<std::string, json>>>();
+  for (const auto& c : *configs)
+    for (const auto& meth : *methods)
+      if (const json* g = groups->find(c, meth); g && g->contains("calibration")) {
+        const json& cal = (*g)["calibration"];
+        if (std::isfinite(num(cal, "predicted_mean")) && std::isfinite(num(cal, "realised")))
+          calibrated->push_back({configs->size() > 1 ? meth + " (" + c + ")" : meth, cal});
+      }
+  if (!calibrated->empty()) {
+    out.push_back({"calibration", "Calibration",
+                   "Plans checked against the true future (one per H + 1 ticks): the realised collision "
+                   "frequency with its Wilson 95 % interval, the mean predicted risk (Boole's bound over the "
+                   "plan's occupancy probabilities) and, for risk-bounded planners, the requested bound; in %.",
+                   wide(calibrated->size(), 3), [=](Canvas& c, FigureSize size) {
+                     std::vector<std::string> cats;
+                     Series realised{"realised", {}, {}, {}}, predicted{"predicted", {}, {}, {}},
+                         requested{"requested bound", {}, {}, {}};
+                     for (const auto& [label, cal] : *calibrated) {
+                       cats.push_back(label);
+                       const auto ci = interval(cal, "realised");
+                       realised.y.push_back(100 * num(cal, "realised"));
+                       realised.lo.push_back(100 * ci.first);
+                       realised.hi.push_back(100 * ci.second);
+                       for (Series* ser : {&predicted, &requested}) {
+                         const double v = 100 * num(cal, ser == &predicted ? "predicted_mean" : "requested");
+                         ser->y.push_back(v);
+                         ser->lo.push_back(kNaN);
+                         ser->hi.push_back(kNaN);
+                       }
+                     }
+                     dot_chart(c, size, {"Requested, predicted and realised risk", "method", "risk per plan, %"},
+                               cats, {realised, predicted, requested}, LogScale::Auto);
+                   }});
+  }
+
   // Per-trial and per-call data of results.db.
   std::error_code ec;
   if (fs::is_regular_file(db, ec)) {

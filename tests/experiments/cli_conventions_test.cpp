@@ -15,6 +15,7 @@
 using namespace foresight::testing;
 using ::testing::HasSubstr;
 using ::testing::Not;
+using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
@@ -126,6 +127,29 @@ TEST(CliConventions, CompletionFromTheOptionTablesAndTheRegistry) {
     EXPECT_EQ(std::system(("zsh -n '" + (dir / "_foresight").string() + "'").c_str()), 0);
   }
   EXPECT_EQ(run_cli("completion fish", dir).status, 2);
+}
+
+TEST(CliConventions, CalibrationFigureForProbabilityMethods) {
+  const auto dir = fresh_dir("conv-calibration");
+  auto doc = json::parse(slurp(kTiny));
+  doc["methods"] = json::parse(R"([
+    {"label": "UKF chance SIPP", "estimator": "ukf", "risk": {"type": "chance", "horizon": 4}, "planner": "sipp"},
+    {"label": "UKF bounded", "estimator": "ukf", "risk": {"type": "chance", "horizon": 4, "epsilon": 1.0},
+     "planner": {"type": "risk_bounded", "bound": 0.05}}])");
+  doc.erase("tables");  // (they name kTiny's methods)
+  std::ofstream(dir / "cal.json") << doc.dump(1);
+  ASSERT_EQ(run_cli("run " + q(dir / "cal.json") + " --out " + q(dir / "o") + " --trials 3 -q", dir).status, 0);
+  auto r = run_cli("plot " + q(dir / "o") + " --list", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("calibration\tCalibration\t"));
+  r = run_cli("plot " + q(dir / "o") + " --figure calibration --out " + q(dir / "cal.svg"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string svg = slurp(dir / "cal.svg");
+  for (const char* text : {"realised", "predicted", "requested bound", "UKF bounded"}) EXPECT_THAT(svg, HasSubstr(text));
+  // The gate methods of kTiny have no probability layers: no calibration figure.
+  ASSERT_EQ(run_cli("run " + q(kTiny) + " --out " + q(dir / "g") + " --trials 2 -q", dir).status, 0);
+  r = run_cli("plot " + q(dir / "g") + " --list", dir);
+  EXPECT_THAT(r.out, Not(HasSubstr("calibration\t")));
 }
 
 TEST(CliConventions, EveryReportFigureThroughPlotAndInTheReport) {
