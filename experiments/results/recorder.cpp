@@ -10,6 +10,7 @@
 #include <sqlite3.h>
 
 #include "core/error.hpp"
+#include "core/input.hpp"
 #include "experiments/episode/episode.hpp"
 #include "experiments/results/integrity.hpp"
 #include "experiments/results/sqlite.hpp"
@@ -491,12 +492,18 @@ ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& 
 std::vector<LoadedLibrary> recorded_plugins(const std::string& path) {
   sqlite::Database db(path, sqlite::Database::Mode::read_only, "cannot open the results database");
   std::vector<LoadedLibrary> out;
-  {
-    sqlite::Statement has(db.get(), "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'plugins'");
-    if (!has.row()) return out;
+  try {
+    {
+      sqlite::Statement has(db.get(), "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'plugins'");
+      if (!has.row()) return out;
+    }
+    sqlite::Statement st(db.get(), "SELECT path, sha256, IFNULL(abi, '') FROM plugins ORDER BY rowid");
+    while (st.row()) out.push_back({st.text(0), st.text(1), st.text(2)});
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::runtime_error& e) {  // a database made elsewhere: its damage is an input error
+    throw InputError(path, std::string("damaged: its plugins table cannot be read (") + excerpt(e.what(), 120) + ")");
   }
-  sqlite::Statement st(db.get(), "SELECT path, sha256, IFNULL(abi, '') FROM plugins ORDER BY rowid");
-  while (st.row()) out.push_back({st.text(0), st.text(1), st.text(2)});
   return out;
 }
 
