@@ -11,6 +11,7 @@
 
 #include "core/error.hpp"
 #include "core/input.hpp"
+#include "experiments/results/sqlite.hpp"
 
 namespace foresight::experiments {
 
@@ -126,9 +127,7 @@ std::string row_hash_sql(sqlite3* db, const std::string& table) {
       found = true;
       break;
     }
-    std::string quoted = "\"";
-    for (char ch : name) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-    cols += (cols.empty() ? "" : ", ") + quoted + "\"";
+    cols += (cols.empty() ? "" : ", ") + sqlite::quote_id(name);
   }
   return found && !cols.empty() ? "foresight_row_hash(" + cols + ")" : "";
 }

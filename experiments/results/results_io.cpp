@@ -1,4 +1,5 @@
 #include "experiments/results/results_io.hpp"
+#include "experiments/results/sqlite.hpp"
 
 #include <unistd.h>
 
@@ -71,11 +72,7 @@ struct Stmt {
   }
 };
 
-std::string quote_id(const std::string& name) {
-  std::string q = "\"";
-  for (char c : name) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
+using sqlite::quote_id;
 
 std::string quote_text(const std::string& s) {
   std::string q = "'";

@@ -18,6 +18,13 @@ struct sqlite3_stmt;
 
 namespace foresight::experiments::sqlite {
 
+/// `name` as an SQL identifier: in double quotes, inner quotes doubled.
+inline std::string quote_id(const std::string& name) {
+  std::string q = "\"";
+  for (char c : name) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 /// A prepared statement; finalised on destruction. Columns and parameters
 /// count as SQLite does (parameters from 1, columns from 0).
 class Statement {
