@@ -588,7 +588,7 @@ OmplSettings OmplSettings::from(const Params& p) {
   s.max_iterations = p.integer("max_iterations");
   s.time_limit_ms = p.number("time_limit_ms");
   s.simplify = p.boolean("simplify");
-  s.gamma = chi2_2dof(p.number("gate_probability"));
+  s.gamma = chi2_quantile(p.number("gate_probability"), 2);
   s.obstacle_radius = p.number("obstacle_radius");
   s.robot_radius = p.number("robot_radius");
   s.max_radius = p.number("max_radius");

@@ -25,8 +25,8 @@
 //    `snapshot` gives the current estimates only and `swept` the whole
 //    horizon), a disc centred on the predicted mean with radius
 //    obstacle_radius + sqrt(gamma * lambda_max(C)), lambda_max the largest
-//    eigenvalue of the 2x2 covariance (cells^2) and gamma = chi2_2dof(
-//    gate_probability) as in the risk models, capped at max_radius. Discs
+//    eigenvalue of the 2x2 covariance (cells^2) and gamma = chi2_quantile(
+//    gate_probability, 2) as in the risk models, capped at max_radius. Discs
 //    are FCL spheres in the plane z = 0 (sphere-sphere is closed form;
 //    FCL's cylinder-cylinder goes through GJK) held by an FCL
 //    DynamicAABBTreeCollisionManager; objects and geometries are reused and
@@ -115,7 +115,7 @@ struct OmplSettings {
   long long max_iterations = 20000;
   double time_limit_ms = 0.0;
   bool simplify = true;
-  double gamma = 0.0;  // chi2_2dof(gate_probability)
+  double gamma = 0.0;  // chi2_quantile(gate_probability, 2)
   double obstacle_radius = 0.5;
   double robot_radius = 0.0;
   double max_radius = 10.0;

@@ -6,8 +6,6 @@
 
 namespace foresight::planners {
 
-double chi2_2dof(double p) { return -2.0 * std::log1p(-p); }
-
 void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
   grid_ = &grid;
   forecast_ = forecast;

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/chi2.hpp"
 #include "core/forecast.hpp"
 #include "core/grid.hpp"
 #include "core/registry.hpp"
@@ -62,9 +63,6 @@ class RiskMap {
   int last_ = 0;
   std::vector<std::uint8_t> data_;
 };
-
-/// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).
-double chi2_2dof(double p);
 
 /// Turns a forecast into a RiskMap (registry kind "risk").
 class RiskModel {

@@ -3,7 +3,7 @@
 namespace foresight::planners {
 
 Gate::Gate(const Params& p)
-    : horizon(int(p.integer("horizon"))), gamma(chi2_2dof(p.number("gate_probability"))),
+    : horizon(int(p.integer("horizon"))), gamma(chi2_quantile(p.number("gate_probability"), 2)),
       max_radius(int(p.integer("max_radius"))) {}
 
 void SnapshotRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {

@@ -47,7 +47,7 @@ class SnapshotRisk final : public RiskModel {
 };
 
 /// The gate parameters every forecast-reading model declares (register.cpp,
-/// gate_params): horizon H, gamma = chi2_2dof(gate_probability), max_radius.
+/// gate_params): horizon H, gamma = chi2_quantile(gate_probability, 2), max_radius.
 struct Gate {
   explicit Gate(const Params& p);
   int horizon;

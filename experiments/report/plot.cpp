@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "core/chi2.hpp"
+
 namespace foresight::experiments {
 
 namespace {
@@ -41,16 +43,6 @@ std::string style_attrs(const Style& s) {
   return a;
 }
 
-double lower_gamma_regularized(double a, double x) {
-  if (x <= 0) return 0;
-  double term = 1.0 / a, sum = term;
-  for (int n = 1; n < 1000; ++n) {
-    term *= x / (a + n);
-    sum += term;
-    if (term < sum * 1e-15) break;
-  }
-  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
-}
 }  // namespace
 
 Axis nice_axis(double lo, double hi, int target) {
@@ -89,18 +81,6 @@ std::string tick_label(double v, double step) {
 Whisker whisker(double x, double lo, double hi, const Scale& y, double cap) {
   const double a = std::min(y.d0, y.d1), b = std::max(y.d0, y.d1);
   return {x, y(std::clamp(lo, a, b)), y(std::clamp(hi, a, b)), cap};
-}
-
-double chi2_quantile(double p, int dof) {
-  if (dof == 2) return -2.0 * std::log1p(-p);
-  const double a = 0.5 * dof;
-  double lo = 0, hi = std::max(10.0, 10.0 * dof);
-  while (lower_gamma_regularized(a, hi / 2) < p) hi *= 2;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (lower_gamma_regularized(a, mid / 2) < p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
 }
 
 Ellipse covariance_ellipse(double cxx, double cxy, double cyy, double p) {

@@ -51,11 +51,6 @@ struct Ellipse {
 };
 Ellipse covariance_ellipse(double cxx, double cxy, double cyy, double p = 0.95);
 
-/// The chi-square quantile with `dof` degrees of freedom: bisection on the
-/// regularized lower incomplete gamma function P(dof/2, x/2) (its power
-/// series, Abramowitz & Stegun 6.5.29); -2 ln(1 - p) for 2 dof.
-double chi2_quantile(double p, int dof);
-
 struct Style {
   std::string stroke = "none", fill = "none";  // "#rrggbb" or "none"
   double width = 1, opacity = 1;

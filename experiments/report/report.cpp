@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "experiments/episode/episode.hpp"
 #include "experiments/results/episode_store.hpp"

@@ -7,11 +7,11 @@
 #include <map>
 #include <memory>
 
-#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/random/normal_distribution.hpp>
 #include <boost/random/uniform_01.hpp>
 #include <Eigen/Cholesky>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "estimators/filter.hpp"
@@ -295,8 +295,7 @@ TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int
   // Pass 2: the same filter (same seed, same numbers), measured.
   auto f = estimators::make_filter(type, params, ctx);
   f->start(truth.z[0]);
-  const boost::math::chi_squared chi(4);
-  const double lo = boost::math::quantile(chi, 0.025), hi = boost::math::quantile(chi, 0.975);
+  const double lo = chi2_quantile(0.025, 4), hi = chi2_quantile(0.975, 4);
   double se = 0, nees = 0, in_band = 0, tail = 0;
   long n = 0, tail_n = 0;
   double sp[3] = {0, 0, 0};

@@ -1,1 +1,1 @@
-foresight_add_test(test_core params_test.cpp grid_test.cpp LIBS foresight::core)
+foresight_add_test(test_core params_test.cpp grid_test.cpp chi2_test.cpp LIBS foresight::core)

@@ -101,13 +101,6 @@ TEST(PlotGeometry, CovarianceEllipseOfDiagonalAndCorrelatedCovariances) {
   EXPECT_NEAR(n.angle, -M_PI / 4, 1e-12);
 }
 
-TEST(PlotGeometry, ChiSquareQuantiles) {
-  EXPECT_NEAR(chi2_quantile(0.95, 2), kQ95, 1e-12);
-  EXPECT_NEAR(chi2_quantile(0.95, 1), 3.841458820694124, 1e-9);
-  EXPECT_NEAR(chi2_quantile(0.975, 4), 11.143286781877793, 1e-9);
-  EXPECT_NEAR(chi2_quantile(0.025, 4), 0.4844185570879305, 1e-9);
-}
-
 TEST(PlotGeometry, BarChartDrawsOneBarAndOneWhiskerPerValue) {
   const std::vector<Series> s = {{"A", {1, 2}, {0.5, 1.5}, {1.5, 2.5}}, {"B", {3, std::nan("")}, {2, 0}, {4, 0}}};
   const std::string svg = bar_chart("t", "y", {"c0", "c1"}, s);

@@ -30,7 +30,7 @@ std::unique_ptr<Planner> make(json j) {
 double disc_radius(const Mat2& c, double gate = 0.95, double obstacle = 0.5) {
   const double a = c(0, 0), b = c(0, 1), d = c(1, 1);
   const double lambda = 0.5 * (a + d) + std::sqrt(0.25 * (a - d) * (a - d) + b * b);
-  return obstacle + std::sqrt(chi2_2dof(gate) * lambda);
+  return obstacle + std::sqrt(chi2_quantile(gate, 2) * lambda);
 }
 
 /// Every step: inside the grid, free, a 4- or 8-neighbour (as the grid says)

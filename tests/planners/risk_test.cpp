@@ -26,25 +26,20 @@ struct Tables : foresight::testing::PlannerTables {
 
 int blocked_in(const RiskMap& m, int layer) { return m.dynamic_blocked(layer); }
 
-TEST(Chi2, TwoDofQuantiles) {
-  EXPECT_NEAR(chi2_2dof(0.95), 5.991464547107979, 1e-12);
-  EXPECT_NEAR(chi2_2dof(0.5), 2 * std::log(2.0), 1e-12);
-}
-
 TEST(RiskMap, GateCoversCellsInsideTheEllipse) {
   Grid g(21, 21);
   RiskMap m;
   m.reset(g, 1);
   // Isotropic, std 1 cell: gamma = 5.99 -> radius 2.45: cells with dx^2+dy^2 <= 5.99
   // around (10, 10): 21 cells (|d|<=2 square minus the 4 corners (8 > 5.99)).
-  m.block_gate(Vec2(10, 10), Mat2::Identity(), chi2_2dof(0.95), 10, 0);
+  m.block_gate(Vec2(10, 10), Mat2::Identity(), chi2_quantile(0.95, 2), 10, 0);
   EXPECT_EQ(blocked_in(m, 0), 21);
   EXPECT_TRUE(m.blocked(g.index(12, 10), 0));
   EXPECT_FALSE(m.blocked(g.index(12, 12), 0));
   // A tiny covariance still covers the cell of the mean.
   RiskMap t;
   t.reset(g, 1);
-  t.block_gate(Vec2(3.4, 4.6), Mat2::Identity() * 1e-8, chi2_2dof(0.95), 10, 0);
+  t.block_gate(Vec2(3.4, 4.6), Mat2::Identity() * 1e-8, chi2_quantile(0.95, 2), 10, 0);
   EXPECT_EQ(blocked_in(t, 0), 1);
   EXPECT_TRUE(t.blocked(g.index(3, 5), 0));
   // Elongated along x (var 4 vs 0.01): a horizontal bar.
@@ -52,13 +47,13 @@ TEST(RiskMap, GateCoversCellsInsideTheEllipse) {
   e.reset(g, 1);
   Mat2 c;
   c << 4.0, 0.0, 0.0, 0.01;
-  e.block_gate(Vec2(10, 10), c, chi2_2dof(0.95), 10, 0);
+  e.block_gate(Vec2(10, 10), c, chi2_quantile(0.95, 2), 10, 0);
   EXPECT_TRUE(e.blocked(g.index(14, 10), 0));  // 16/4 = 4 <= 5.99
   EXPECT_FALSE(e.blocked(g.index(10, 11), 0));
   // The radius cap.
   RiskMap r;
   r.reset(g, 1);
-  r.block_gate(Vec2(10, 10), Mat2::Identity() * 100.0, chi2_2dof(0.95), 1, 0);
+  r.block_gate(Vec2(10, 10), Mat2::Identity() * 100.0, chi2_quantile(0.95, 2), 1, 0);
   EXPECT_EQ(blocked_in(r, 0), 9);
 }
 
@@ -74,7 +69,7 @@ TEST(RiskMap, RowRunsEqualTheCellByCellTest) {
     const double sx = sd(rng), sy = sd(rng), r = rho(rng);
     Mat2 c;
     c << sx * sx, r * sx * sy, r * sx * sy, sy * sy;
-    const double gamma = chi2_2dof(0.9);
+    const double gamma = chi2_quantile(0.9, 2);
     m.reset(g, 2);
     m.block_gate(mean, c, gamma, 6, 0, 2);
     const Mat2 inv = c.inverse();
