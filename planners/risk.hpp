@@ -1,4 +1,4 @@
-// Risk models: how a planner sees the forecast (DESIGN.md §1).
+// Risk models: how a planner sees the forecast.
 //
 // ---- In brief, for trial code (fallbacks) and other readers ---------------
 // A RiskMap has layers k = 0 .. layers() - 1 (tick t0 + k; every lookup
@@ -99,6 +99,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/chi2.hpp"
 #include "core/forecast.hpp"
 #include "core/grid.hpp"
 #include "core/registry.hpp"
@@ -230,9 +231,6 @@ inline int free_from(const RiskMap& risk, int cell) {
   while (k > 1 && !risk.blocked(cell, k - 1)) --k;
   return k;
 }
-
-/// Chi-square quantile with 2 degrees of freedom: -2 ln(1 - p).
-double chi2_2dof(double p);
 
 // ---- Gaussian masses: the exact forms and the fast one the layers use -----
 /// |rho| below which a covariance counts as diagonal (error bound in the header).

@@ -1,4 +1,4 @@
-// The risk models of the foundation (DESIGN.md §1).
+// The risk models of the foundation.
 //
 // snapshot     : one layer; each tracked obstacle's current estimated cell
 //                is blocked (the classic A* baseline: obstacles where they
@@ -65,7 +65,7 @@
 // of them; A* (a 2-D search) reads layer d at depth d, so it supports all
 // four but cannot wait; D* Lite and OMPL read layer 0 / the forecast only.
 //
-// Conflicts read from timed layers (DESIGN.md §3, Collisions). A robot
+// Conflicts read from timed layers (docs/risk.md). A robot
 // moving a -> b between ticks k and k+1 (a == b: a wait) is in conflict
 //   - at a vertex when b is blocked in layer k+1, or
 //   - in a swap when a is blocked in layer k+1 and b in layer k.
@@ -88,7 +88,7 @@ class SnapshotRisk final : public RiskModel {
 };
 
 /// The gate parameters every forecast-reading model declares (register.cpp,
-/// gate_params): horizon H, gamma = chi2_2dof(gate_probability), max_radius.
+/// gate_params): horizon H, gamma = chi2_quantile(gate_probability, 2), max_radius.
 struct Gate {
   explicit Gate(const Params& p);
   int horizon;

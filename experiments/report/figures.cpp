@@ -7,6 +7,7 @@
 #include <memory>
 #include <set>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "experiments/results/recorder.hpp"
 #include "experiments/report/charts.hpp"

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "core/escape.hpp"
 #include "core/input.hpp"

@@ -8,11 +8,11 @@
 #include <map>
 #include <memory>
 
-#include <boost/math/distributions/chi_squared.hpp>
 #include <boost/random/normal_distribution.hpp>
 #include <boost/random/uniform_01.hpp>
 #include <Eigen/Cholesky>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "estimators/estimator.hpp"
@@ -354,8 +354,7 @@ TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const j
   f->start(truth.z[0]);
   // NEES of (p, v), or of p alone for an estimator that reports positions only.
   const int dof = f->estimate().dim >= 4 ? 4 : 2;
-  const boost::math::chi_squared chi(dof);
-  const double lo = boost::math::quantile(chi, 0.025), hi = boost::math::quantile(chi, 0.975);
+  const double lo = chi2_quantile(0.025, dof), hi = chi2_quantile(0.975, dof);
   double se = 0, nees = 0, in_band = 0, tail = 0;
   bool broken = false;
   long n = 0, tail_n = 0;
