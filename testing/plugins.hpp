@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "experiments/spec/plugins.hpp"
+#include "testing/estimator_contract.hpp"
 #include "testing/planner_contract.hpp"
 
 namespace foresight::testing {
@@ -27,6 +28,14 @@ inline std::unique_ptr<planners::Planner> make_planner(const experiments::Plugin
 inline std::vector<PlannerCase> planner_cases(const experiments::Plugins& p, const std::vector<std::string>& names) {
   std::vector<PlannerCase> out;
   for (const auto& n : names) out.push_back({n, [&p, n] { return make_planner(p, nlohmann::json(n)); }});
+  return out;
+}
+
+/// The estimator contract's cases for `names` (each built with its
+/// defaults); `p` must outlive the tests.
+inline std::vector<EstimatorCase> estimator_cases(const experiments::Plugins& p, const std::vector<std::string>& names) {
+  std::vector<EstimatorCase> out;
+  for (const auto& n : names) out.push_back({n, [&p, n] { return make_estimator(p, nlohmann::json(n)); }});
   return out;
 }
 

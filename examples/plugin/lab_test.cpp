@@ -1,12 +1,14 @@
-// The example's tests: the planner contract that every foresight planner
-// passes (foresight::testing), run against `greedy`; a known answer for
-// `alpha_beta`; both built through the registry as the program builds them.
+// The example's tests: the contracts that every foresight planner and
+// estimator passes (foresight::testing), run against `greedy` and
+// `alpha_beta`; a known answer for `alpha_beta`; both built through the
+// registry as the program builds them.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
 #include "register.hpp"
+#include "testing/estimator_contract.hpp"
 #include "testing/planner_contract.hpp"
 #include "testing/plugins.hpp"
 
@@ -26,6 +28,11 @@ using foresight::testing::PlannerContract;
 INSTANTIATE_TEST_SUITE_P(Lab, PlannerContract,
                          ::testing::ValuesIn(foresight::testing::planner_cases(plugins(), {"greedy"})),
                          foresight::testing::PlannerCase::name_of);
+
+using foresight::testing::EstimatorContract;
+INSTANTIATE_TEST_SUITE_P(Lab, EstimatorContract,
+                         ::testing::ValuesIn(foresight::testing::estimator_cases(plugins(), {"alpha_beta"})),
+                         foresight::testing::EstimatorCase::name_of);
 
 // A constant-velocity target measured without noise: the alpha-beta
 // tracker's error on a ramp decays to zero (it is a type-2 loop), so after

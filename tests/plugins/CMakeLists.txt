@@ -20,6 +20,13 @@ target_compile_definitions(test_plugins PRIVATE
   NOT_A_PLUGIN="$<TARGET_FILE:not_a_plugin>" DUPLICATE_PLUGIN="$<TARGET_FILE:duplicate_plugin>")
 add_dependencies(test_plugins foresight lab_plugin wrong_abi_plugin not_a_plugin duplicate_plugin)
 
+# The example's own tests (the planner and estimator contracts through
+# foresight::testing, and its known answer), built in-tree as well so that a
+# change to a contract is tried on the example at once.
+foresight_add_test(test_lab_plugin ${LAB}/lab_test.cpp ${LAB}/alpha_beta.cpp ${LAB}/greedy.cpp
+                   ${LAB}/register.cpp LIBS foresight::testing)
+target_include_directories(test_lab_plugin PRIVATE ${LAB})
+
 # Installs this build into a scratch prefix, builds examples/plugin against
 # it (find_package(foresight)), runs its tests and its experiment with the
 # installed program (about a minute).
