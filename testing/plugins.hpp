@@ -5,11 +5,15 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "experiments/spec/plugins.hpp"
 #include "testing/estimator_contract.hpp"
 #include "testing/planner_contract.hpp"
+#include "testing/plugin_case.hpp"
+#include "testing/risk_model_contract.hpp"
+#include "testing/world_contract.hpp"
 
 namespace foresight::testing {
 
@@ -37,6 +41,18 @@ inline std::vector<EstimatorCase> estimator_cases(const experiments::Plugins& p,
   std::vector<EstimatorCase> out;
   for (const auto& n : names) out.push_back({n, [&p, n] { return make_estimator(p, nlohmann::json(n)); }});
   return out;
+}
+
+/// The cases of the other contracts (RiskModelContract, ReplanPolicyContract,
+/// WorldContract, MotionContract, SensorContract) for `names` of one of
+/// `p`'s registries, e.g. plugin_cases(p.risks, p, {"my_risk"}); `p` must
+/// outlive the tests.
+template <class T>
+std::vector<PluginCase<T>> plugin_cases(const Registry<T>& registry, const experiments::Plugins& p,
+                                        const std::vector<std::string>& names) {
+  std::vector<std::pair<std::string, nlohmann::json>> cases;
+  for (const auto& n : names) cases.emplace_back(n, nlohmann::json(n));
+  return registry_cases(registry, p.lookup(), cases);
 }
 
 }  // namespace foresight::testing

@@ -1,8 +1,11 @@
-// The planner contract suite (testing/planner_contract.hpp), run against every registered planner.
+// The planner, risk model and replanning policy contract suites
+// (testing/planner_contract.hpp, testing/risk_model_contract.hpp), run
+// against every registered plugin of the planners folder with its defaults.
 #include <algorithm>
 
 #include "tables.hpp"
 #include "testing/planner_contract.hpp"
+#include "testing/risk_model_contract.hpp"
 
 namespace {
 
@@ -23,5 +26,16 @@ TEST(PlannerContractSuite, RunsAgainstEveryPlanner) {
   for (const char* n : {"astar", "spacetime_astar", "sipp", "dstar_lite", "risk_bounded"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
 }
+
+using foresight::testing::ReplanPolicyContract;
+using foresight::testing::RiskModelContract;
+INSTANTIATE_TEST_SUITE_P(Registered, RiskModelContract,
+                         ::testing::ValuesIn(foresight::testing::every_plugin(
+                             foresight::testing::planner_tables().risks, foresight::testing::planner_tables().lookup())),
+                         foresight::testing::RiskModelCase::name_of);
+INSTANTIATE_TEST_SUITE_P(Registered, ReplanPolicyContract,
+                         ::testing::ValuesIn(foresight::testing::every_plugin(
+                             foresight::testing::planner_tables().policies, foresight::testing::planner_tables().lookup())),
+                         foresight::testing::ReplanPolicyCase::name_of);
 
 }  // namespace

@@ -306,9 +306,9 @@ TEST(ChanceConstraint, NoPlanEntersACellAboveEpsilon) {
 // new models: every registered planner answers with a valid status, and a
 // found path is connected, starts and ends where asked, and for a timed
 // planner never enters a cell blocked at its tick.
-class RiskModelContract : public ::testing::TestWithParam<std::string> {};
+class PlannersOverProbabilityModels : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(RiskModelContract, PlansOverProbabilityModels) {
+TEST_P(PlannersOverProbabilityModels, FindValidPathsOrSayWhyNot) {
   Rng rng(9);
   for (const json& model : {json{{"type", "chance"}, {"horizon", 5}, {"epsilon", 0.1}},
                             json{{"type", "risk_cost"}, {"horizon", 5}, {"lambda", 20.0}},
@@ -352,7 +352,7 @@ TEST_P(RiskModelContract, PlansOverProbabilityModels) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registered, RiskModelContract,
+INSTANTIATE_TEST_SUITE_P(Registered, PlannersOverProbabilityModels,
                          ::testing::ValuesIn(foresight::testing::planner_names()),
                          [](const auto& info) { return info.param; });
 

@@ -97,42 +97,5 @@ TEST(RangeBearingSensor, NoiseStatistics) {
   EXPECT_NEAR(srb / kN / std::sqrt(srr / kN * sbb / kN), 0.0, 0.025);
 }
 
-// Every registered sensor: measurements of present obstacles only, valid
-// ids, the kind its model declares, and the same draws wherever the robot is.
-TEST(SensorContract, EverySensor) {
-  WorldPlugins plugins;
-  std::vector<Obstacle> obs;
-  for (int i = 0; i < 8; ++i) obs.push_back({Vec2(3 + 5 * i, 2 + 4 * i), Vec2::Zero()});
-  obs[3].present = false;
-  const World world = still_world(obs);
-  for (const PluginInfo* info : plugins.sensors.plugins()) {
-    const std::string& name = info->name;
-    SCOPED_TRACE(name);
-    const json given = {{"type", name}, {"range", 20.0}, {"detection_prob", 0.8}};
-    const auto a = plugins.sensor(given), b = plugins.sensor(given);
-    const SensorModel model = a->model(world.grid());
-    Rng ra = make_rng(3), rb_ = make_rng(3);
-    std::vector<Measurement> za, zb;
-    int seen = 0;
-    for (int tick = 0; tick < 40; ++tick) {
-      a->measure(world, {0, 0}, ra, za);
-      b->measure(world, {40, 30}, rb_, zb);
-      for (const auto& m : za) {
-        EXPECT_TRUE(m.id >= 0 && m.id < 8);
-        EXPECT_NE(m.id, 3) << "a removed obstacle was measured";
-        EXPECT_EQ(m.kind, model.kind);
-        EXPECT_TRUE(m.z.allFinite());
-        // Within 10 noise stds of the truth, whatever the kind.
-        const double tol = 10 * std::max(model.position_std, model.range_std) +
-                           10 * model.bearing_std * 60.0;
-        EXPECT_LT((measured_position(m) - obs[size_t(m.id)].p).norm(), tol);
-        ++seen;
-      }
-    }
-    EXPECT_GT(seen, 0);
-    EXPECT_EQ(ra(), rb_()) << "the draws depend on the robot";
-  }
-}
-
 }  // namespace
 }  // namespace foresight::worlds
