@@ -1,5 +1,5 @@
 add_library(foresight_planners risk.cpp risk_models.cpp astar.cpp cost_astar.cpp risk_bounded.cpp jps.cpp spacetime_astar.cpp sipp.cpp dstar_lite.cpp
-            ompl_planner.cpp register.cpp)
+            ompl_params.cpp ompl_planner.cpp register.cpp)
 add_library(foresight::planners ALIAS foresight_planners)
 target_link_libraries(foresight_planners PUBLIC foresight::core PRIVATE foresight_warnings
                       ${OMPL_LIBRARIES} fcl)
