@@ -46,11 +46,10 @@ CREATE TABLE tracking_runs (scenario INTEGER NOT NULL, filter INTEGER NOT NULL, 
 CREATE TABLE pedestrian_scores (scene INTEGER NOT NULL, filter INTEGER NOT NULL, windows INTEGER,
   ade REAL, fde REAL, ade_ci95_half REAL, fde_ci95_half REAL, faults INTEGER, row_hash INTEGER,
   PRIMARY KEY (scene, filter));
-CREATE TABLE episodes (config INTEGER NOT NULL, trial INTEGER NOT NULL, method INTEGER NOT NULL,
-  format TEXT, data BLOB, PRIMARY KEY (config, trial, method));
-CREATE TABLE plugins (path TEXT PRIMARY KEY, sha256 TEXT NOT NULL, abi TEXT);
 )sql";
 
+// The plugin libraries of a run (record_plugins): made with the schema, and
+// again by record_plugins for a database made before the table existed.
 const char* kPluginsTable = "CREATE TABLE IF NOT EXISTS plugins (path TEXT PRIMARY KEY, sha256 TEXT NOT NULL, abi TEXT)";
 
 RecordHeader header_of(const ExperimentSpec& spec, const std::string& shard) {  // digest: spec.digest
@@ -82,7 +81,9 @@ void Recorder::exec(const char* sql) {
   if (rc != SQLITE_OK) sqlite_failure(db_, rc, path_, "cannot write the results database");
 }
 
-const char* results_schema_sql() { return std::strstr(kSchema, "CREATE"); }
+std::string results_schema_sql() {
+  return std::string(std::strstr(kSchema, "CREATE")) + sqlite::episodes_table_sql() + ";\n" + kPluginsTable + ";\n";
+}
 
 void RecordHeader::set_digest() {
   json all = json::array();
@@ -160,7 +161,7 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
     const char* tables = std::strstr(kSchema, "CREATE");
     exec(std::string(kSchema, tables).c_str());
     exec("BEGIN");
-    exec(tables);
+    exec(results_schema_sql().c_str());
     sqlite3_stmt* st = nullptr;
     sqlite3_prepare_v2(db_,
                        "INSERT INTO experiment VALUES (1, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", -1, &st,

@@ -98,9 +98,11 @@ class Recorder {
   std::mutex mutex_;
 };
 
-/// The CREATE TABLE statements of the results schema (the tables above):
-/// what merge makes its output from, never an input's own schema text.
-const char* results_schema_sql();
+/// The CREATE TABLE statements of the results schema (the tables above,
+/// the episodes table of results/sqlite.hpp and the plugins table): what a
+/// new database and merge's output are made from, never an input's own
+/// schema text.
+std::string results_schema_sql();
 
 /// What a results database says about the run that made it (for resume,
 /// merge and summary): the experiment row and the keys of its trial rows.
