@@ -427,6 +427,177 @@ std::vector<std::string> find_problems(const std::string& file, const Overrides&
   return problems;
 }
 
+namespace {
+
+// The steps of load_experiment, in the order it takes them.
+
+/// "unknown key 'x' (did you mean 'y'?)" for a top-level key not in `keys`.
+std::string unknown_key_message(const std::string& key, const std::vector<std::string>& keys) {
+  const std::string hint = nearest(key, keys);
+  return "unknown key '" + key + "'" + (hint.empty() ? "" : " (did you mean '" + hint + "'?)");
+}
+
+/// The expansion's axes: variants (one axis) x zip (one axis) x sweep (one
+/// axis per pointer), at most kMaxConfigurations configurations.
+std::vector<Axis> expansion_axes(const json& doc, const Location& root) {
+  std::vector<Axis> axes;
+  if (doc.contains("variants")) axes.push_back(variants_axis(doc["variants"], root.child("variants")));
+  if (doc.contains("zip")) axes.push_back(zip_axis(doc["zip"], root.child("zip")));
+  if (doc.contains("sweep")) {
+    auto s = sweep_axes(doc["sweep"], root.child("sweep"));
+    axes.insert(axes.end(), s.begin(), s.end());
+  }
+  long long products = 1;
+  for (const auto& a : axes)
+    if ((products *= static_cast<long long>(a.assignments.size())) > kMaxConfigurations)
+      input_error(root.child(doc.contains("sweep") ? "sweep" : "zip"),
+                  "more than " + std::to_string(kMaxConfigurations) +
+                      " configurations (the product of the sweep's lists)");
+  return axes;
+}
+
+/// The episode section, resolved; max_ticks 0 becomes 4 (W + H), or 1000
+/// for a world without a width. `ep` keeps the resolved object.
+EpisodeSpec resolve_episode(const json& cdoc, const json& world, const Location& root, const TableLookup& tables,
+                            json& ep) {
+  ep = resolve_params(episode_params(), cdoc.value("episode", json::object()), root.child("episode"), tables);
+  EpisodeSpec e;
+  e.max_ticks = ep["max_ticks"].get<int>();
+  e.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
+  e.expansion_limit = ep["expansion_limit"].get<long long>();
+  e.time_limit_ms = ep["time_limit_ms"].get<double>();
+  e.on_no_path = ep["on_no_path"].get<std::string>();
+  e.continue_after_collision = ep["on_collision"].get<std::string>() == "continue";
+  e.warmup_ticks = ep["warmup_ticks"].get<int>();
+  if (e.max_ticks == 0 && world.contains("width") && world.contains("height"))
+    e.max_ticks = 4 * (world["width"].get<int>() + world["height"].get<int>());
+  if (e.max_ticks == 0) e.max_ticks = 1000;
+  ep["max_ticks"] = e.max_ticks;
+  return e;
+}
+
+/// The methods, resolved into cfg.methods; returns their resolved objects.
+json resolve_methods(const json& cdoc, const Location& root, const TableLookup& tables, ConfigSpec& cfg) {
+  const Location mloc = root.child("methods");
+  if (!cdoc.contains("methods")) input_error(root, "missing \"methods\": a list of methods");
+  const json& methods = cdoc["methods"];
+  if (!methods.is_array() || methods.empty()) input_error(mloc, "expected a non-empty list of methods");
+  json rmethods = json::array();
+  for (size_t m = 0; m < methods.size(); ++m) {
+    json rm = resolve_params(method_params(), methods[m], mloc.child(m), tables);
+    MethodSpec ms;
+    ms.label = rm["label"].get<std::string>();
+    if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
+    std::vector<std::string> earlier;
+    for (const auto& other : cfg.methods) earlier.push_back(other.label);
+    check_label(ms.label, earlier, mloc.child(m).child("label"));
+    ms.estimator = rm["estimator"];
+    ms.risk = rm["risk"];
+    ms.planner = rm["planner"];
+    ms.replan = rm["replan"];
+    cfg.methods.push_back(ms);
+    rmethods.push_back(rm);
+  }
+  return rmethods;
+}
+
+/// An InputError raised while resolving a configuration, moved to where the
+/// variant that brought the bad value writes it (when one did); rethrows.
+[[noreturn]] void rethrow_at_variant(const InputError& e, const std::string& file,
+                                     const std::vector<std::pair<std::string, Location>>& from_variant) {
+  const std::string& at = e.pointer();
+  const std::string what = std::string(e.what()).substr(std::min(std::strlen(e.what()), e.where().size() + 2));
+  for (const auto& [ptr, vloc] : from_variant) {
+    if (!at.empty() && is_prefix(ptr, at))  // inside the value the variant sets
+      throw InputError(at_pointer(file, vloc.pointer + at.substr(ptr.size())), what,
+                       vloc.pointer + at.substr(ptr.size()));
+    if (!at.empty() && is_prefix(at, ptr))  // the plugin the variant's value is part of
+      input_error(vloc, what);
+  }
+  throw e;
+}
+
+/// The file's "tables": titles, metrics, configuration labels, the paper's values.
+std::vector<TableSpec> parse_tables(const json& doc, const Location& root, const ExperimentSpec& spec) {
+  std::vector<TableSpec> out;
+  if (!doc.contains("tables")) return out;
+  const Location tl = root.child("tables");
+  const json& ts = doc["tables"];
+  if (!ts.is_array()) input_error(tl, "expected a list of tables");
+  for (size_t t = 0; t < ts.size(); ++t) {
+    const Location here = tl.child(t);
+    const json& tj = ts[t];
+    if (!tj.is_object()) input_error(here, "expected an object {title, metric, configs, paper}");
+    for (auto it = tj.begin(); it != tj.end(); ++it)
+      if (it.key() != "title" && it.key() != "metric" && it.key() != "configs" && it.key() != "paper")
+        input_error(here.child(it.key()), unknown_key_message(it.key(), {"title", "metric", "configs", "paper"}));
+    TableSpec tab;
+    tab.title = tj.value("title", "");
+    if (!tj.contains("metric") || !tj["metric"].is_string())
+      input_error(here.child("metric"), "expected one of the summary metrics");
+    tab.metric = tj["metric"].get<std::string>();
+    const auto& ms = table_metrics();
+    if (std::find(ms.begin(), ms.end(), tab.metric) == ms.end()) {
+      std::string names;
+      for (const auto& m : ms) names += (names.empty() ? "" : ", ") + m;
+      input_error(here.child("metric"), "unknown metric '" + tab.metric + "'; known: " + names);
+    }
+    const json cfgs = tj.value("configs", json::array());
+    if (!cfgs.is_array()) input_error(here.child("configs"), "expected a list of configuration labels");
+    for (size_t c = 0; c < cfgs.size(); ++c) {
+      int found = -1;
+      if (cfgs[c].is_string())
+        for (const auto& cfg : spec.configs)
+          if (cfg.label == cfgs[c].get<std::string>()) found = cfg.index;
+      if (found < 0)
+        input_error(here.child("configs").child(c), "no configuration is labelled " + dump_short(cfgs[c]));
+      tab.configs.push_back(found);
+    }
+    if (tab.configs.empty())
+      for (const auto& cfg : spec.configs) tab.configs.push_back(cfg.index);
+    if (tj.contains("paper")) {
+      const json& p = tj["paper"];
+      if (!p.is_object()) input_error(here.child("paper"), "expected {method label: [values]}");
+      for (auto it = p.begin(); it != p.end(); ++it) {
+        if (std::find(spec.methods.begin(), spec.methods.end(), it.key()) == spec.methods.end())
+          input_error(here.child("paper").child(it.key()), "no method is labelled \"" + it.key() + "\"");
+        if (!it->is_array() || it->size() != tab.configs.size())
+          input_error(here.child("paper").child(it.key()),
+                      "expected " + std::to_string(tab.configs.size()) + " values (one per configuration)");
+      }
+      tab.paper = p;
+    }
+    out.push_back(std::move(tab));
+  }
+  return out;
+}
+
+/// config_digest(seed, trials, configurations) with map paths as written in
+/// the file (relative to it), so that shards run from other directories or
+/// checkouts merge; built as text to hold no second copy of every
+/// configuration (nlohmann's dump: sorted keys, no spaces).
+std::string experiment_digest(const std::string& digest_configs, std::uint64_t seed, int trials) {
+  const std::string text = "{\"configs\":[" + digest_configs + "],\"seed\":" + json(seed).dump() +
+                           ",\"trials\":" + json(trials).dump() + "}";
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash_name(text)));
+  return hex;
+}
+
+/// The file's name without folder and extension.
+std::string default_name(const std::string& file) {
+  auto slash = file.find_last_of('/');
+  std::string base_name = slash == std::string::npos ? file : file.substr(slash + 1);
+  if (auto dot = base_name.rfind('.'); dot != std::string::npos) base_name.resize(dot);
+  return base_name;
+}
+
+}  // namespace
+
+// Reads the document (profile, --set, --trials applied), checks its keys,
+// expands its axes into configurations and resolves each (world, sensor,
+// episode, methods; the stream keys and the digest from portable paths),
+// checks the values every configuration overrides, then reads its tables.
 ExperimentSpec load_experiment(const std::string& file, json doc, const Overrides& ov,
                                const Plugins& plugins) {
   ExperimentSpec spec;
@@ -443,42 +614,21 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
   for (const auto& p : top_specs) top_keys.push_back(p.name);
   const size_t declared = top_keys.size();
   top_keys.insert(top_keys.end(), kSectionKeys.begin(), kSectionKeys.end());
-  for (auto it = doc.begin(); it != doc.end(); ++it) {
-    if (std::find(top_keys.begin(), top_keys.end(), it.key()) == top_keys.end()) {
-      const std::string hint = nearest(it.key(), top_keys);
-      input_error(root.child(it.key()), "unknown key '" + it.key() + "'" +
-                                            (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
-    }
-  }
+  for (auto it = doc.begin(); it != doc.end(); ++it)
+    if (std::find(top_keys.begin(), top_keys.end(), it.key()) == top_keys.end())
+      input_error(root.child(it.key()), unknown_key_message(it.key(), top_keys));
   const TableLookup tables = plugins.lookup();
 
-  // Expansion: variants (one axis) x zip (one axis) x sweep (one axis per pointer).
-  std::vector<Axis> axes;
+  const std::vector<Axis> axes = expansion_axes(doc, root);
   const bool has_variants = doc.contains("variants");
-  if (has_variants) axes.push_back(variants_axis(doc["variants"], root.child("variants")));
-  const size_t zip_axis_index = axes.size();
-  if (doc.contains("zip")) axes.push_back(zip_axis(doc["zip"], root.child("zip")));
-  if (doc.contains("sweep")) {
-    auto s = sweep_axes(doc["sweep"], root.child("sweep"));
-    axes.insert(axes.end(), s.begin(), s.end());
-  }
-  long long products = 1;
-  for (const auto& a : axes)
-    if ((products *= static_cast<long long>(a.assignments.size())) > kMaxConfigurations)
-      input_error(root.child(doc.contains("sweep") ? "sweep" : "zip"),
-                  "more than " + std::to_string(kMaxConfigurations) +
-                      " configurations (the product of the sweep's lists)");
+  const size_t zip_axis_index = has_variants ? 1 : 0;
   json base = doc;
-  base.erase("variants");
-  base.erase("zip");
-  base.erase("sweep");
-  base.erase("tables");
-  base.erase("profiles");
+  for (const char* k : {"variants", "zip", "sweep", "tables", "profiles"}) base.erase(k);
 
   const std::string portable_name = std::filesystem::path(file).filename().string();
   std::string digest_configs;  // the configurations with portable paths, for the digest
   std::vector<size_t> idx(axes.size(), 0);
-  json first_doc;  // the first configuration's document, for check_overridden below
+  json first_doc;  // the first configuration's document, for the overridden values below
   for (int ci = 0;; ++ci) {
     ConfigSpec cfg;
     cfg.index = ci;
@@ -512,9 +662,7 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     // An axis may bring a key the file does not have: check the top level again.
     for (auto it = cdoc.begin(); it != cdoc.end(); ++it)
       if (std::find(top_keys.begin(), top_keys.end(), it.key()) == top_keys.end()) {
-        const std::string hint = nearest(it.key(), top_keys);
-        const std::string what = "unknown key '" + it.key() + "'" +
-                                 (hint.empty() ? "" : " (did you mean '" + hint + "'?)");
+        const std::string what = unknown_key_message(it.key(), top_keys);
         for (const auto& [ptr, vloc] : from_variant)
           if (is_prefix("/" + it.key(), ptr)) input_error(vloc, what);
         input_error(root.child(it.key()), what);
@@ -527,41 +675,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
       json r = resolve_params(top_specs, top, root, tables);
       cfg.world = r["world"];
       cfg.sensor = r["sensor"];
-      json ep = resolve_params(episode_params(), cdoc.value("episode", json::object()),
-                               root.child("episode"), tables);
-      cfg.episode.max_ticks = ep["max_ticks"].get<int>();
-      cfg.episode.max_no_path_ticks = ep["max_no_path_ticks"].get<int>();
-      cfg.episode.expansion_limit = ep["expansion_limit"].get<long long>();
-      cfg.episode.time_limit_ms = ep["time_limit_ms"].get<double>();
-      cfg.episode.on_no_path = ep["on_no_path"].get<std::string>();
-      cfg.episode.continue_after_collision = ep["on_collision"].get<std::string>() == "continue";
-      cfg.episode.warmup_ticks = ep["warmup_ticks"].get<int>();
-      if (cfg.episode.max_ticks == 0 && cfg.world.contains("width") && cfg.world.contains("height"))
-        cfg.episode.max_ticks =
-            4 * (cfg.world["width"].get<int>() + cfg.world["height"].get<int>());
-      if (cfg.episode.max_ticks == 0) cfg.episode.max_ticks = 1000;
-
-      const Location mloc = root.child("methods");
-      if (!cdoc.contains("methods")) input_error(root, "missing \"methods\": a list of methods");
-      const json& methods = cdoc["methods"];
-      if (!methods.is_array() || methods.empty())
-        input_error(mloc, "expected a non-empty list of methods");
-      json rmethods = json::array();
-      for (size_t m = 0; m < methods.size(); ++m) {
-        json rm = resolve_params(method_params(), methods[m], mloc.child(m), tables);
-        MethodSpec ms;
-        ms.label = rm["label"].get<std::string>();
-        if (ms.label.empty()) input_error(mloc.child(m), "a method needs a \"label\"");
-        std::vector<std::string> earlier;
-        for (const auto& other : cfg.methods) earlier.push_back(other.label);
-        check_label(ms.label, earlier, mloc.child(m).child("label"));
-        ms.estimator = rm["estimator"];
-        ms.risk = rm["risk"];
-        ms.planner = rm["planner"];
-        ms.replan = rm["replan"];
-        cfg.methods.push_back(ms);
-        rmethods.push_back(rm);
-      }
+      json ep;
+      cfg.episode = resolve_episode(cdoc, cfg.world, root, tables, ep);
+      const json rmethods = resolve_methods(cdoc, root, tables, cfg);
       if (ci == 0) {
         spec.name = r["name"].get<std::string>();
         spec.description = r["description"].get<std::string>();
@@ -569,32 +685,19 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
         spec.trials = r["trials"].get<int>();
         for (const auto& m : cfg.methods) spec.methods.push_back(m.label);
       }
-      ep["max_ticks"] = cfg.episode.max_ticks;
-      cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep},
-                      {"methods", rmethods}};
+      cfg.resolved = {{"world", cfg.world}, {"sensor", cfg.sensor}, {"episode", ep}, {"methods", rmethods}};
       // The stream keys: world and sensor resolved again with paths relative
       // to the experiment file, as written, so that they do not depend on the
       // working directory.
       const json portable = resolve_params(top_specs, top, Location{portable_name, ""}, tables);
       cfg.world_key = hash_name(portable["world"].dump());
       cfg.stream_key = hash_name(json{{"world", portable["world"]}, {"sensor", portable["sensor"]}}.dump());
-    json digest_cfg = cfg.resolved;
-    digest_cfg["world"] = portable["world"];
-    digest_cfg["sensor"] = portable["sensor"];
-    digest_configs += (ci ? "," : "") + digest_cfg.dump();
+      json digest_cfg = cfg.resolved;
+      digest_cfg["world"] = portable["world"];
+      digest_cfg["sensor"] = portable["sensor"];
+      digest_configs += (ci ? "," : "") + digest_cfg.dump();
     } catch (const InputError& e) {
-      // A bad value a variant brought is reported where the variant writes it.
-      const std::string& at = e.pointer();
-      const std::string what =
-          std::string(e.what()).substr(std::min(std::strlen(e.what()), e.where().size() + 2));
-      for (const auto& [ptr, vloc] : from_variant) {
-        if (!at.empty() && is_prefix(ptr, at))  // inside the value the variant sets
-          throw InputError(at_pointer(file, vloc.pointer + at.substr(ptr.size())), what,
-                           vloc.pointer + at.substr(ptr.size()));
-        if (!at.empty() && is_prefix(at, ptr))  // the plugin the variant's value is part of
-          input_error(vloc, what);
-      }
-      throw;
+      rethrow_at_variant(e, file, from_variant);
     }
     if (ci == 0) first_doc = cdoc;
     spec.configs.push_back(std::move(cfg));
@@ -628,79 +731,9 @@ ExperimentSpec load_experiment(const std::string& file, json doc, const Override
     }
     if (any) (void)load_experiment(file, std::move(probe), Overrides{}, plugins);
   }
-  if (spec.name.empty()) {
-    auto slash = file.find_last_of('/');
-    std::string base_name = slash == std::string::npos ? file : file.substr(slash + 1);
-    if (auto dot = base_name.rfind('.'); dot != std::string::npos) base_name.resize(dot);
-    spec.name = base_name;
-  }
-
-  // Tables.
-  if (doc.contains("tables")) {
-    const Location tl = root.child("tables");
-    const json& ts = doc["tables"];
-    if (!ts.is_array()) input_error(tl, "expected a list of tables");
-    for (size_t t = 0; t < ts.size(); ++t) {
-      const Location here = tl.child(t);
-      const json& tj = ts[t];
-      if (!tj.is_object()) input_error(here, "expected an object {title, metric, configs, paper}");
-      for (auto it = tj.begin(); it != tj.end(); ++it)
-        if (it.key() != "title" && it.key() != "metric" && it.key() != "configs" &&
-            it.key() != "paper") {
-          const std::string hint = nearest(it.key(), {"title", "metric", "configs", "paper"});
-          input_error(here.child(it.key()), "unknown key '" + it.key() + "'" +
-                                                (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
-        }
-      TableSpec tab;
-      tab.title = tj.value("title", "");
-      if (!tj.contains("metric") || !tj["metric"].is_string())
-        input_error(here.child("metric"), "expected one of the summary metrics");
-      tab.metric = tj["metric"].get<std::string>();
-      const auto& ms = table_metrics();
-      if (std::find(ms.begin(), ms.end(), tab.metric) == ms.end()) {
-        std::string names;
-        for (const auto& m : ms) names += (names.empty() ? "" : ", ") + m;
-        input_error(here.child("metric"), "unknown metric '" + tab.metric + "'; known: " + names);
-      }
-      const json cfgs = tj.value("configs", json::array());
-      if (!cfgs.is_array()) input_error(here.child("configs"), "expected a list of configuration labels");
-      for (size_t c = 0; c < cfgs.size(); ++c) {
-        int found = -1;
-        if (cfgs[c].is_string())
-          for (const auto& cfg : spec.configs)
-            if (cfg.label == cfgs[c].get<std::string>()) found = cfg.index;
-        if (found < 0)
-          input_error(here.child("configs").child(c),
-                      "no configuration is labelled " + dump_short(cfgs[c]));
-        tab.configs.push_back(found);
-      }
-      if (tab.configs.empty())
-        for (const auto& cfg : spec.configs) tab.configs.push_back(cfg.index);
-      if (tj.contains("paper")) {
-        const json& p = tj["paper"];
-        if (!p.is_object()) input_error(here.child("paper"), "expected {method label: [values]}");
-        for (auto it = p.begin(); it != p.end(); ++it) {
-          if (std::find(spec.methods.begin(), spec.methods.end(), it.key()) == spec.methods.end())
-            input_error(here.child("paper").child(it.key()), "no method is labelled \"" + it.key() + "\"");
-          if (!it->is_array() || it->size() != tab.configs.size())
-            input_error(here.child("paper").child(it.key()),
-                        "expected " + std::to_string(tab.configs.size()) + " values (one per configuration)");
-        }
-        tab.paper = p;
-      }
-      spec.tables.push_back(std::move(tab));
-    }
-  }
-
-  // The digest is config_digest(seed, trials, configurations) with map paths
-  // as written in the file (relative to it), so that shards run from other
-  // directories or checkouts merge; it is built as text to hold no second
-  // copy of every configuration (nlohmann's dump: sorted keys, no spaces).
-  const std::string text = "{\"configs\":[" + digest_configs + "],\"seed\":" + json(spec.seed).dump() +
-                           ",\"trials\":" + json(spec.trials).dump() + "}";
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash_name(text)));
-  spec.digest = hex;
+  if (spec.name.empty()) spec.name = default_name(file);
+  spec.tables = parse_tables(doc, root, spec);
+  spec.digest = experiment_digest(digest_configs, spec.seed, spec.trials);
   return spec;
 }
 
