@@ -21,7 +21,7 @@ add_library(foresight_experiments
   analysis/format.cpp
   report/plot.cpp report/report.cpp report/render.cpp report/figure.cpp report/charts.cpp report/figures.cpp
   studies/track.cpp studies/tracking.cpp studies/pedestrians.cpp
-  cli/main.cpp cli/tools.cpp cli/options.cpp cli/completion.cpp
+  cli/commands.cpp cli/run_commands.cpp cli/results_commands.cpp cli/study_commands.cpp cli/trial_commands.cpp cli/tools.cpp cli/options.cpp cli/completion.cpp
   results/integrity.cpp)
 add_library(foresight::experiments ALIAS foresight_experiments)
 target_link_libraries(foresight_experiments
