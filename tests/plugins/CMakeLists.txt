@@ -27,6 +27,14 @@ foresight_add_test(test_lab_plugin ${LAB}/lab_test.cpp ${LAB}/alpha_beta.cpp ${L
                    ${LAB}/register.cpp LIBS foresight::testing)
 target_include_directories(test_lab_plugin PRIVATE ${LAB})
 
+# An estimator added in-tree as docs/plugins.md says (its files, one
+# registration line, its test) on a copy of the tree: configure, build
+# test_estimators, run the contract against it (a few minutes).
+add_test(NAME InTree.AnEstimatorAddedAsTheDocsSay
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_tree_test.sh ${PROJECT_SOURCE_DIR} ${LAB}
+                 ${CMAKE_CURRENT_BINARY_DIR}/in_tree)
+set_tests_properties(InTree.AnEstimatorAddedAsTheDocsSay PROPERTIES TIMEOUT 1800)
+
 # Installs this build into a scratch prefix, builds examples/plugin against
 # it (find_package(foresight)), runs its tests and its experiment with the
 # installed program (about a minute).
