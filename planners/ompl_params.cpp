@@ -48,8 +48,9 @@ ParamSpecs ompl_params() {
       param::number("time_limit_ms", 0.0, 0.0, 1e9,
                     "wall clock per call, ms; 0 = none (the episode's limits apply too)"),
       param::boolean("simplify", true, "shorten the continuous path (greedy, deterministic) first"),
-      param::number("gate_probability", 0.95, 1e-6, 1.0 - 1e-12,
-                    "probability inside a predicted disc (chi-square, 2 dof)"),
+      param::number("gate_probability", 0.0, 0.0, 1.0 - 1e-12,
+                    "probability inside a predicted disc (chi-square, 2 dof); 0: the risk model's gate "
+                    "(0.95 for a model without one)"),
       param::number("obstacle_radius", 0.5, 0.0, 100.0, "obstacle disc radius before growth, cells"),
       param::number("robot_radius", 0.0, 0.0, 100.0, "robot disc radius, cells (0: a point)"),
       param::number("max_radius", 10.0, 0.0, 1000.0, "largest predicted disc radius, cells"),
@@ -125,7 +126,7 @@ OmplSettings OmplSettings::from(const Params& p) {
   s.max_iterations = p.integer("max_iterations");
   s.time_limit_ms = p.number("time_limit_ms");
   s.simplify = p.boolean("simplify");
-  s.gamma = chi2_quantile(p.number("gate_probability"), 2);
+  s.gamma = p.number("gate_probability") > 0 ? chi2_quantile(p.number("gate_probability"), 2) : 0.0;
   s.obstacle_radius = p.number("obstacle_radius");
   s.robot_radius = p.number("robot_radius");
   s.max_radius = p.number("max_radius");

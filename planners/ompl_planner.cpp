@@ -12,6 +12,7 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/util/Console.h>
 
+#include "core/chi2.hpp"
 #include "core/error.hpp"
 #include "core/random.hpp"
 #include "core/timer.hpp"
@@ -332,7 +333,11 @@ void OmplPlanner::solve(const PlanRequest& req, const RiskMap& risk, const Termi
   if (m.component[static_cast<size_t>(g.index(req.start))] !=
       m.component[static_cast<size_t>(g.index(req.goal))])
     return finish(PlanStatus::no_path);
-  m.cells.begin(g, req.start, risk.forecast(), timed);
+  // The discs' gate: this planner's own, else the risk model's, else 95 %.
+  const double gamma = m.settings.gamma > 0   ? m.settings.gamma
+                       : risk.gate() > 0      ? risk.gate()
+                                              : chi2_quantile(0.95, 2);
+  m.cells.begin(g, req.start, risk.forecast(), timed, gamma);
   if (!timed && !m.cells.valid(req.goal)) return finish(PlanStatus::no_path);
 
   try {

@@ -25,8 +25,11 @@
 //    `snapshot` gives the current estimates only and `swept` the whole
 //    horizon), a disc centred on the predicted mean with radius
 //    obstacle_radius + sqrt(gamma * lambda_max(C)), lambda_max the largest
-//    eigenvalue of the 2x2 covariance (cells^2) and gamma = chi2_quantile(
-//    gate_probability, 2) as in the risk models, capped at max_radius. Discs
+//    eigenvalue of the 2x2 covariance (cells^2) and gamma the risk model's
+//    own gate (RiskMap::gate(): chi2_quantile(gate_probability, 2) of swept,
+//    arrival_time, timed), or chi2_quantile(gate_probability, 2) of this
+//    planner when it sets one, or that of 0.95 when neither does (snapshot,
+//    the probability models), capped at max_radius. Discs
 //    are FCL spheres in the plane z = 0 (sphere-sphere is closed form;
 //    FCL's cylinder-cylinder goes through GJK) held by an FCL
 //    DynamicAABBTreeCollisionManager; objects and geometries are reused and
@@ -91,7 +94,7 @@
 //
 // Parameters (typical values): algorithm (RRTConnect), params (""),
 // max_iterations (20000), time_limit_ms (0 = none; 5-50 in experiments),
-// simplify (true), gate_probability (0.95), obstacle_radius (0.5 cells),
+// simplify (true), gate_probability (0: the risk model's), obstacle_radius (0.5 cells),
 // robot_radius (0: a point), max_radius (10 cells), log (false: OMPL quiet),
 // timed (false), speed (1 cell per tick), time_window (0 = 2 (W + H) / speed).
 #pragma once
@@ -115,7 +118,7 @@ struct OmplSettings {
   long long max_iterations = 20000;
   double time_limit_ms = 0.0;
   bool simplify = true;
-  double gamma = 0.0;  // chi2_quantile(gate_probability, 2)
+  double gamma = 0.0;  // chi2_quantile(gate_probability, 2); 0: the risk model's (RiskMap::gate)
   double obstacle_radius = 0.5;
   double robot_radius = 0.0;
   double max_radius = 10.0;

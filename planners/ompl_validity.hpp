@@ -181,8 +181,10 @@ class Cells {
         robot_(std::make_unique<fcl::CollisionObjectd>(robot_shape_)) {}
 
   /// Prepares a solve: the grid, the robot's start cell, the discs of the forecast.
-  void begin(const Grid& g, Cell start, const Forecast* f, bool timed) {
+  /// `gamma` is the gate of the discs (see the header).
+  void begin(const Grid& g, Cell start, const Forecast* f, bool timed, double gamma) {
     grid_ = &g;
+    gamma_ = gamma;
     cells_ = g.size();
     start_ = g.index(start);
     const int ticks = f ? f->horizon() + 1 : 1;
@@ -264,7 +266,7 @@ class Cells {
           const double a = C(0, 0), b = 0.5 * (C(0, 1) + C(1, 0)), c = C(1, 1);
           double lambda = 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + b * b);
           if (!std::isfinite(lambda)) lambda = std::numeric_limits<double>::infinity();
-          r = std::min(s_.obstacle_radius + std::sqrt(s_.gamma * std::max(lambda, 0.0)), s_.max_radius);
+          r = std::min(s_.obstacle_radius + std::sqrt(gamma_ * std::max(lambda, 0.0)), s_.max_radius);
           r = std::max(r, 1e-9);
           m = f->mean(k, i);
           ++layer.active;
@@ -287,6 +289,7 @@ class Cells {
   }
 
   const OmplSettings& s_;
+  double gamma_ = 0.0;  // the gate of this solve's discs
   const Grid* grid_ = nullptr;
   int cells_ = 0;
   int start_ = -1;

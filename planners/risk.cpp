@@ -15,6 +15,7 @@ void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
   grid_ = &grid;
   forecast_ = forecast;
   revision_ = 0;
+  gate_ = 0.0;
   size_ = grid.size();
   layers_ = std::max(layers, 1);
   last_ = layers_ - 1;

@@ -117,6 +117,12 @@ class RiskMap {
   /// The forecast behind the layers, or nullptr when the map was built without one.
   const Forecast* forecast() const { return forecast_; }
   int layers() const { return layers_; }
+  /// The chi-square gate gamma (planners/risk_models.hpp, Gate) of the model
+  /// that built the map, for planners that grow discs from the forecast
+  /// themselves (OMPL); 0 for a model without one (snapshot, the probability
+  /// models). reset() clears it.
+  double gate() const { return gate_; }
+  void set_gate(double gamma) { gate_ = gamma; }
   /// True when layer k (clamped) blocks cell `index`.
   bool blocked(int index, int k) const {
     const int l = k < last_ ? k : last_;
@@ -210,6 +216,7 @@ class RiskMap {
   int layers_ = 0;
   int last_ = 0;
   std::vector<std::uint8_t> data_;
+  double gate_ = 0.0;
   bool prob_on_ = false;
   CostForm cost_form_ = CostForm::none;
   double lambda_ = 0.0;

@@ -23,6 +23,7 @@ SweptRisk::SweptRisk(const Params& p)
 
 void SweptRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
   out.reset(grid, 1, &f);
+  out.set_gate(g_.gamma);
   const int h = std::min(g_.horizon, f.horizon());
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
@@ -38,6 +39,7 @@ void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   const int h = std::min(g_.horizon, f.horizon());
   // Layers 0..h, plus a static-only layer h+1 for "beyond the horizon is free".
   out.reset(grid, beyond_last_ ? h + 1 : h + 2, &f);
+  out.set_gate(g_.gamma);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     // Tick k's gate goes into layer k, and with the swap guard into layer k + 1 too.
@@ -55,6 +57,7 @@ void TimedRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
   const int h = std::min(g_.horizon, f.horizon());
   // "free": layer h + 1 keeps the static cells only.
   out.reset(grid, beyond_snapshot_ || beyond_free_ ? h + 2 : h + 1, &f);
+  out.set_gate(g_.gamma);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     for (int k = 0; k <= h; ++k) out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k);

@@ -162,6 +162,43 @@ TEST(Ompl, AGoalInsideADiscIsNoPath) {
   EXPECT_TRUE(r.path.empty());
 }
 
+// The discs take the risk model's gate unless the planner sets its own: an
+// obstacle N((15, 13), I) two cells from the goal (15, 15) covers it with a
+// 95 % gate (radius 0.5 + 2.45) and leaves it free with a 50 % one (0.5 + 1.18).
+TEST(Ompl, TheDiscsTakeTheRiskModelsGate) {
+  Grid g(20, 20);
+  Forecast f;
+  f.reset(0, 1, 0);
+  f.mean(0, 0) = Vec2(15.0, 13.0);
+  f.cov(0, 0) = Mat2::Identity();
+  f.set_valid(0, true);
+  ASSERT_GT(disc_radius(f.cov(0, 0), 0.95), 2.0);
+  ASSERT_LT(disc_radius(f.cov(0, 0), 0.5), 2.0);
+  auto swept = [&](double p) {
+    return foresight::testing::planner_tables().risks.make(resolve_plugin(
+        "risk", json{{"type", "swept"}, {"horizon", 0}, {"gate_probability", p}}, {"t", ""},
+        foresight::testing::planner_tables().lookup()));
+  };
+  const auto solve = [&](const json& planner, double risk_gate) {
+    RiskMap risk;
+    swept(risk_gate)->build(g, f, risk);
+    PlanResult r;
+    make(planner)->solve({{0, 0}, {15, 15}, 0}, risk, {}, r);
+    return r.status;
+  };
+  EXPECT_EQ(solve(json::object(), 0.95), PlanStatus::no_path);
+  EXPECT_EQ(solve(json::object(), 0.5), PlanStatus::found);
+  EXPECT_EQ(solve({{"gate_probability", 0.5}}, 0.95), PlanStatus::found);  // its own gate first
+  EXPECT_EQ(solve({{"gate_probability", 0.95}}, 0.5), PlanStatus::no_path);
+  // A map without a gate (snapshot, or none): 95 %.
+  RiskMap plain;
+  plain.reset(g, 1, &f);
+  EXPECT_EQ(plain.gate(), 0.0);
+  PlanResult r;
+  make(json::object())->solve({{0, 0}, {15, 15}, 0}, plain, {}, r);
+  EXPECT_EQ(r.status, PlanStatus::no_path);
+}
+
 TEST(Ompl, DiagonalSqueezeIsNoPath) {
   // Two blocked cells touching at a corner close the way, for 4 and 8 neighbours.
   auto planner = make({});
