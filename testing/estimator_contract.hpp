@@ -406,4 +406,7 @@ TEST_P(EstimatorContract, NoObstacles) {
   EXPECT_EQ(f.horizon(), 3);
 }
 
+// A program may run only some of the contracts of the headers it includes.
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(EstimatorContract);
+
 }  // namespace foresight::testing

@@ -190,4 +190,7 @@ TEST_P(PlannerContract, StartOrGoalOutsideTheGrid) {
   EXPECT_TRUE(r.path.empty());
 }
 
+// A program may run only some of the contracts of the headers it includes.
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(PlannerContract);
+
 }  // namespace foresight::testing

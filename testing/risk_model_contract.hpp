@@ -208,4 +208,8 @@ TEST_P(ReplanPolicyContract, ReplansWithoutAPlanAtItsEndAndBeforeABlockedCell) {
   EXPECT_EQ(policy->should_replan(plan, 2, risk), policy->should_replan(plan, 2, risk));
 }
 
+// A program may run only some of the contracts of the headers it includes.
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(RiskModelContract);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(ReplanPolicyContract);
+
 }  // namespace foresight::testing

@@ -196,4 +196,9 @@ TEST_P(SensorContract, DrawsDoNotDependOnTheRobotAndRepeat) {
   }
 }
 
+// A program may run only some of the contracts of the headers it includes.
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(WorldContract);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(MotionContract);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(SensorContract);
+
 }  // namespace foresight::testing
