@@ -169,7 +169,26 @@ long long count_result_rows(const std::string& path) {
   return n;
 }
 
+// A database whose writer was killed can hold a write-ahead log whose index
+// must be rebuilt before anyone reads it, which a read-only connection cannot
+// do (SQLITE_READONLY_RECOVERY, "attempt to write a readonly database").
+// Then one read-write open (never creating the file) runs SQLite's recovery:
+// the content stays the committed transactions. A file we may not write is
+// left alone, and the read that follows says what is wrong.
+void recover_if_needed(const std::string& path) {
+  {
+    Conn probe;
+    if (sqlite3_open_v2(path.c_str(), &probe.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return;
+    const int rc = sqlite3_exec(probe.db, "SELECT COUNT(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+    if ((rc & 0xff) != SQLITE_READONLY) return;
+  }
+  Conn writer;
+  if (sqlite3_open_v2(path.c_str(), &writer.db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) return;
+  (void)sqlite3_exec(writer.db, "SELECT COUNT(*) FROM sqlite_master", nullptr, nullptr, nullptr);
+}
+
 void check_integrity(const std::string& path) {
+  recover_if_needed(path);
   Conn c;
   open_read_only(c, path);
   {
