@@ -164,14 +164,17 @@ while :; do
 done
 scontrol requeue "${jid}_2" || fail "scontrol requeue ${jid}_2 refused"
 # Slurm makes a requeued job wait about two minutes before it is eligible
-# again: once it is pending, let it start now.
+# again: once it is pending, let it start in 3 s. Not at once: slurmd
+# refuses a launch whose credential dates from the second in which the
+# killed instance's credential was revoked ("Job credential revoked", the
+# task then fails and the merge job, which waits for it, never runs).
 i=0
 until [ "$(squeue -h -j "${jid}_2" -o '%T' 2>/dev/null)" = PENDING ]; do
   i=$((i + 1))
   [ "$i" -le 300 ] || fail "shard 2 did not go back to pending after the requeue"
   sleep 0.1
 done
-scontrol update JobId="${jid}_2" StartTime=now || fail "could not release the requeued shard"
+scontrol update JobId="${jid}_2" StartTime=now+3 || fail "could not release the requeued shard"
 before=$n
 say "requeued shard 2 after $before rows"
 
@@ -180,6 +183,9 @@ i=0
 while squeue -h -j "$mid" 2>/dev/null | grep -q .; do
   i=$((i + 1))
   [ "$i" -le 900 ] || fail "the merge job did not finish in 15 minutes"
+  # A shard that failed leaves the merge job waiting for ever: say so now.
+  [ "$(squeue -h -j "$mid" -o '%r' 2>/dev/null)" != DependencyNeverSatisfied ] ||
+    fail "the merge job can never start: a shard failed"
   sleep 1
 done
 [ -f results/all/results.db ] || fail "the merge job wrote no results/all/results.db: $(cat "$D"/out/merge-*.out 2>/dev/null)"
