@@ -92,10 +92,9 @@ struct CdfTable {
     }
   }
 };
-const CdfTable& cdf_table() {
-  static const CdfTable t;
-  return t;
-}
+// Built at load time (no guard on every use; nothing calls it during static initialisation).
+const CdfTable kCdfTable;
+inline const CdfTable& cdf_table() { return kCdfTable; }
 
 inline double cdf_fast(const CdfTable& tb, double z) {
   const double u = (z - kTableLo) * kTableInv;
@@ -108,16 +107,13 @@ inline double cdf_fast(const CdfTable& tb, double z) {
 }
 
 // cdf_fast at table coordinate u = (z + 8) * 32 for finite u, without
-// branches: u clamped to [0, 512), the interval j = floor(u) found by
-// rounding u - 1/2 to an integer with the 1.5 * 2^52 trick (t = u - j is in
-// [0, 1]; at an integer u either neighbouring interval, equal to rounding).
+// branches: u clamped to [0, 512) (maxsd, minsd), the interval j = floor(u)
+// by truncation (u >= 0), t = u - j in [0, 1).
 inline double cdf_at(const CdfTable& tb, double u) {
-  constexpr double kTop = kTableSize - 1.0 - 1e-9, kMagic = 6755399441055744.0;
-  u = u > 0.0 ? u : 0.0;
-  u = u < kTop ? u : kTop;
-  const double s = (u - 0.5) + kMagic;
-  const auto j = static_cast<size_t>(std::bit_cast<std::int64_t>(s) - std::bit_cast<std::int64_t>(kMagic));
-  const double t = u - (s - kMagic);
+  constexpr double kTop = kTableSize - 1.0 - 1e-9;
+  u = std::min(std::max(u, 0.0), kTop);
+  const int j = static_cast<int>(u);
+  const double t = u - static_cast<double>(j);
   const double* c = tb.c[j];
   return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
 }
@@ -185,7 +181,9 @@ double rect_mass(const Vec2& m, const Mat2& c, double x0, double x1, double y0, 
 
 void RiskMap::enable_probability() {
   prob_on_ = true;
-  free_.assign(static_cast<size_t>(layers_) * static_cast<size_t>(size_), 1.0f);
+  free_.resize(static_cast<size_t>(layers_) * static_cast<size_t>(size_));
+  float* f = free_.data();
+  for (size_t i = 0, n = free_.size(); i < n; ++i) f[i] = 1.0f;
 }
 
 void RiskMap::copy_layer(int from, int to) {
@@ -199,12 +197,23 @@ void RiskMap::copy_layer(int from, int to) {
 
 namespace {
 
+// floor / ceil of v for |v| < 2^31, without a libm call.
+inline int floor_int(double v) {
+  const int i = static_cast<int>(v);
+  return i - (v < static_cast<double>(i));
+}
+inline int ceil_int(double v) {
+  const int i = static_cast<int>(v);
+  return i + (v > static_cast<double>(i));
+}
+
 // The cells [lo, hi] of one axis that meet m +- r sd widened by e (a point:
-// those whose widened half-open square holds m), clipped to [0, n - 1].
-void axis_box(double m, double sd, double r, double e, int n, int& lo, int& hi) {
-  const double reach = sd * r + 0.5 + e;
-  lo = std::max(0, static_cast<int>(std::ceil(m - reach)));
-  hi = std::min(n - 1, static_cast<int>(std::floor(m + reach)));
+// those whose widened half-open square holds m), clipped to [0, n - 1]. The
+// ends are clamped to [-1, n] first (same clipped box, and in int range).
+inline void axis_box(double m, double sd, double r, double e, int n, int& lo, int& hi) {
+  const double reach = sd * r + 0.5 + e, top = static_cast<double>(n);
+  lo = std::max(0, ceil_int(std::clamp(m - reach, -1.0, top)));
+  hi = std::min(n - 1, floor_int(std::clamp(m + reach, -1.0, top)));
 }
 
 // Scratch of at least n doubles (grows, never shrinks: no allocation once sized).
@@ -229,7 +238,8 @@ void axis_masses(const CdfTable& tb, double m, double sd, double e, int lo, int 
   const double du = kTableInv / sd;  // table coordinate per cell
   if (e == 0.0) {  // shared edges, at u0 + i du: their CDFs first, then differences
     const double u0 = (lo - 0.5 - m) * du - kTableLo * kTableInv;
-    for (int i = 0; i <= n; ++i) out[i] = cdf_at(tb, u0 + i * du);
+    for (int i = 0; i <= n; ++i) out[i] = u0 + i * du;
+    for (int i = 0; i <= n; ++i) out[i] = cdf_at(tb, out[i]);
     for (int i = 0; i < n; ++i) {
       const double d = out[i + 1] - out[i];
       out[i] = std::min(cap, scale * (d > 0.0 ? d : 0.0));
@@ -303,6 +313,91 @@ void series_scale(double rho, double weight, int nt, double* out) {
   }
 }
 
+// ---- The product stamp (the hot path) -----------------------------------------
+
+constexpr int kStackCells = 64;  // per-axis cells the product stamp keeps on the stack
+
+// Weighted masses min(cap, scale * max(0, Phi(b_i) - Phi(a_i))) of one
+// axis's n cells from lo widened by e (sd > 0; fast Phi), cap = min(1,
+// scale), into out[0 .. n - 1]; returns their largest.
+inline double axis_product(const CdfTable& tb, double m, double sd, double e, int lo, int n,
+                           double scale, double* out) {
+  const double du = kTableInv / sd;  // table coordinate per cell
+  const double cap = std::min(1.0, scale);
+  const double ua = (lo - 0.5 - e - m) * du - kTableLo * kTableInv;
+  double top = 0.0;
+  if (e == 0.0) {  // shared edges
+    double prev = cdf_at(tb, ua);
+    for (int i = 0; i < n; ++i) {
+      const double next = cdf_at(tb, ua + (i + 1) * du);
+      const double d = next - prev;
+      const double v = std::min(cap, scale * (d > 0.0 ? d : 0.0));
+      out[i] = v;
+      top = std::max(top, v);
+      prev = next;
+    }
+    return top;
+  }
+  const double wd = (1.0 + 2.0 * e) * du;
+  for (int i = 0; i < n; ++i) {
+    const double d = cdf_at(tb, ua + i * du + wd) - cdf_at(tb, ua + i * du);
+    const double v = std::min(cap, scale * (d > 0.0 ? d : 0.0));
+    out[i] = v;
+    top = std::max(top, v);
+  }
+  return top;
+}
+
+// Multiplies (1 - weight * mx * my) into the cells of a diagonal component
+// with sd > 0 on both axes (header, "Truncation"): the box from the axis
+// boxes, then its outer rows and columns trimmed while every cell in them
+// has a computed weighted mass below t - 2e-8 (so a true mass below t,
+// the fast Phi being within 1.5e-8). Returns false (nothing done) when the
+// box exceeds kStackCells on an axis: the general path then.
+bool stamp_product(const CdfTable& tb, const Vec2& m, double sx, double sy, double e, double r,
+                   double t, double weight, int w, int h, float* layer) {
+  int x0, x1, y0, y1;
+  axis_box(m.x(), sx, r, e, w, x0, x1);
+  axis_box(m.y(), sy, r, e, h, y0, y1);
+  if (x0 > x1 || y0 > y1) return true;
+  const int nx = x1 - x0 + 1, ny = y1 - y0 + 1;
+  if (nx > kStackCells || ny > kStackCells) return false;
+  // cx keeps a zero cell on either side (row padding below).
+  double cxs[kStackCells + 2], cy[kStackCells];
+  double* cx = cxs + 1;
+  const double hx = axis_product(tb, m.x(), sx, e, x0, nx, weight, cx);
+  const double hy = axis_product(tb, m.y(), sy, e, y0, ny, 1.0, cy);
+  const double keep = t - 2e-8;  // a cell whose computed mass is below it is left out
+  int a = 0, b = nx - 1, c = 0, d = ny - 1;
+  while (a <= b && cx[a] * hy < keep) ++a;
+  while (b > a && cx[b] * hy < keep) --b;
+  while (c <= d && cy[c] * hx < keep) ++c;
+  while (d > c && cy[d] * hx < keep) --d;
+  if (a > b || c > d) return true;
+  // Rows in pairs of cells: an odd run gets one more cell inside the grid,
+  // of mass 0 (it multiplies by exactly 1).
+  if ((b - a) % 2 == 0) {
+    if (x0 + b + 1 < w) {
+      cx[++b] = 0.0;
+    } else if (x0 + a > 0) {
+      cx[--a] = 0.0;
+    }
+  }
+  const int n = b - a + 1;
+  const double* px = cx + a;
+  for (int j = c; j <= d; ++j) {
+    const double wy = cy[j];
+    float* row = layer + static_cast<size_t>(y0 + j) * static_cast<size_t>(w) + static_cast<size_t>(x0 + a);
+    int i = 0;
+    for (; i + 1 < n; i += 2) {
+      row[i] = static_cast<float>(static_cast<double>(row[i]) * (1.0 - px[i] * wy));
+      row[i + 1] = static_cast<float>(static_cast<double>(row[i + 1]) * (1.0 - px[i + 1] * wy));
+    }
+    if (i < n) row[i] = static_cast<float>(static_cast<double>(row[i]) * (1.0 - px[i] * wy));
+  }
+  return true;
+}
+
 }  // namespace
 
 double rect_mass_fast(const Vec2& m, const Mat2& c, double x0, double x1, double y0, double y1) {
@@ -337,7 +432,7 @@ double rect_mass_fast(const Vec2& m, const Mat2& c, double x0, double x1, double
 // Visits the cells of one component's box with their weighted mass v:
 // `into` == nullptr: multiplies (1 - v) into `layer`; else adds v into
 // into[(y - by) * bw + (x - bx)] (a mixture's box).
-void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double weight,
+void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double t, double weight,
                         float* layer, double* into) {
   const Grid& g = *grid_;
   const int w = g.width();
@@ -345,6 +440,10 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
   if (!(vx >= 0.0) || !(vy >= 0.0) || !std::isfinite(vx + vy + m.x() + m.y())) return;
   const bool px = vx < kPointVariance, py = vy < kPointVariance;
   const double sx = px ? 0.0 : std::sqrt(vx), sy = py ? 0.0 : std::sqrt(vy);
+  const CdfTable& tb = cdf_table();
+  if (!into && !px && !py && std::abs(c(0, 1)) < kDiagonalRho * sx * sy &&
+      stamp_product(tb, m, sx, sy, e, r, t, weight, g.width(), g.height(), layer))
+    return;
   int x0, x1, y0, y1;
   axis_box(m.x(), sx, r, e, g.width(), x0, x1);
   axis_box(m.y(), sy, r, e, g.height(), y0, y1);
@@ -359,7 +458,6 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
       f = static_cast<float>(static_cast<double>(f) * (1.0 - std::min(1.0, v)));
     }
   };
-  const CdfTable& tb = cdf_table();
   const size_t nx = static_cast<size_t>(x1 - x0 + 1), ny = static_cast<size_t>(y1 - y0 + 1);
   const double rho = (px || py) ? 0.0 : c(0, 1) / (sx * sy);
   if (std::abs(rho) < kDiagonalRho || std::abs(rho) >= 1.0) {
@@ -461,7 +559,8 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
 
 void RiskMap::stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, double truncation,
                              int layer, double weight) {
-  stamp_box(mean, cov, extent, truncation_sigmas(truncation), weight, free_probability(layer), nullptr);
+  stamp_box(mean, cov, extent, truncation_sigmas(truncation), truncation, weight, free_probability(layer),
+            nullptr);
 }
 
 void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation,
@@ -469,7 +568,7 @@ void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, dou
   const int n = f.components(k, i);
   const double r = truncation_sigmas(truncation);
   float* dst = free_probability(layer);
-  if (n <= 1) return stamp_box(f.mean(k, i), f.cov(k, i), extent, r, 1.0, dst, nullptr);
+  if (n <= 1) return stamp_box(f.mean(k, i), f.cov(k, i), extent, r, truncation, 1.0, dst, nullptr);
   // A mixture: p_i = sum_j w_j p_ij over the union of the components' boxes,
   // then (1 - p_i) into the layer.
   const Grid& g = *grid_;
@@ -488,7 +587,7 @@ void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, dou
   mix_x0_ = x0, mix_y0_ = y0, mix_w_ = x1 - x0 + 1;
   mix_.assign(static_cast<size_t>(mix_w_) * static_cast<size_t>(y1 - y0 + 1), 0.0);
   for (int j = 0; j < n; ++j)
-    stamp_box(f.mean(k, i, j), f.cov(k, i, j), extent, r, f.weight(k, i, j), dst, mix_.data());
+    stamp_box(f.mean(k, i, j), f.cov(k, i, j), extent, r, truncation, f.weight(k, i, j), dst, mix_.data());
   const int w = g.width();
   for (int y = y0; y <= y1; ++y)
     for (int x = x0; x <= x1; ++x) {

@@ -81,7 +81,13 @@
 // - Truncation: a component is stamped only on the cells that meet the box
 //   m +- r sigma (sigma per axis, r = -Phi^-1(truncation)). A cell outside
 //   it lies wholly beyond r sigma on one axis, so the mass it misses is <=
-//   truncation (typ. 1e-4, r = 3.72); a component misses <= 4 truncation in all.
+//   truncation (typ. 1e-4, r = 3.72); the box misses <= 4 truncation in all.
+//   A diagonal component (the product path) is also trimmed in two
+//   dimensions: its box loses outer rows and columns while every cell in
+//   them has a computed mass below truncation - 2e-8, so below truncation
+//   (the fast Phi is within 1.5e-8). Every cell left out still misses <=
+//   truncation; the trimmed rows and columns add at most truncation per
+//   cell in them to the component's total.
 // - Several obstacles: p(cell) = 1 - prod_i (1 - p_i(cell)), which assumes
 //   the obstacles' positions independent (the trackers forecast each
 //   obstacle alone; correlations such as obstacles avoiding each other are
@@ -201,8 +207,8 @@ class RiskMap {
     const int l = k < last_ ? k : last_;
     return static_cast<size_t>(l) * static_cast<size_t>(size_) + static_cast<size_t>(index);
   }
-  void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double sigmas, double weight,
-                 float* layer, double* into);
+  void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double sigmas, double truncation,
+                 double weight, float* layer, double* into);
 
   const Grid* grid_ = nullptr;
   const Forecast* forecast_ = nullptr;
