@@ -20,6 +20,21 @@ target_compile_definitions(test_plugins PRIVATE
   NOT_A_PLUGIN="$<TARGET_FILE:not_a_plugin>" DUPLICATE_PLUGIN="$<TARGET_FILE:duplicate_plugin>")
 add_dependencies(test_plugins foresight lab_plugin wrong_abi_plugin not_a_plugin duplicate_plugin)
 
+# The example's own tests (the planner and estimator contracts through
+# foresight::testing, and its known answer), built in-tree as well so that a
+# change to a contract is tried on the example at once.
+foresight_add_test(test_lab_plugin ${LAB}/lab_test.cpp ${LAB}/alpha_beta.cpp ${LAB}/greedy.cpp
+                   ${LAB}/register.cpp LIBS foresight::testing)
+target_include_directories(test_lab_plugin PRIVATE ${LAB})
+
+# An estimator added in-tree as docs/plugins.md says (its files, one
+# registration line, its test) on a copy of the tree: configure, build
+# test_estimators, run the contract against it (a few minutes).
+add_test(NAME InTree.AnEstimatorAddedAsTheDocsSay
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/in_tree_test.sh ${PROJECT_SOURCE_DIR} ${LAB}
+                 ${CMAKE_CURRENT_BINARY_DIR}/in_tree)
+set_tests_properties(InTree.AnEstimatorAddedAsTheDocsSay PROPERTIES TIMEOUT 1800)
+
 # Installs this build into a scratch prefix, builds examples/plugin against
 # it (find_package(foresight)), runs its tests and its experiment with the
 # installed program (about a minute).
