@@ -43,17 +43,21 @@ void AStar::clear() {
   nodes4_.clear();
   level_.clear();
   next_.clear();
-  nodes8_.clear();
+  table_.clear();
+  chunks_.clear();
   heap_.clear();
-  heap_size_ = 0;
-  width_ = cells_ = 0;
-  generation_ = 0;
+  stack_.clear();
+  pool_.clear();
+  used_ = heap_size_ = 0;
+  width_ = cells_ = tiles_w_ = 0;
+  generation_ = gen8_ = 0;
 }
 
 std::uint32_t AStar::next_generation() {
   if (generation_ >= kMaxGeneration) {  // stamps would become ambiguous: clear once
     for (auto& t : nodes4_) t = 0;
-    for (auto& nd : nodes8_) nd.info = 0;
+    for (auto& chunk : chunks_)
+      for (size_t k = 0; k < kChunkBlocks; ++k) chunk[k].gen = 0;  // no search has generation 0
     generation_ = 0;
   }
   return ++generation_;
@@ -76,9 +80,10 @@ void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination
     nodes4_.clear();
     level_.clear();
     next_.clear();
-    nodes8_.clear();
-    heap_.clear();
+    table_.clear();  // the blocks stay in the pool; their tiles' numbers change
     generation_ = 0;
+    for (auto& chunk : chunks_)
+      for (size_t k = 0; k < kChunkBlocks; ++k) chunk[k].gen = 0;
     // Smallest shift with cells * width <= 2^shift; then for every index <
     // cells, index * magic / 2^shift exceeds index / width by less than
     // 1 / width, so its floor is the row (and the product fits in 64 bits).
@@ -180,6 +185,7 @@ PlanStatus AStar::solve4(const PlanRequest& req, const RiskMap& risk, const Term
 }
 
 void AStar::heap_push(const Entry8& e) {
+  if (heap_size_ == heap_.size()) heap_.push_back(e);  // grows with the search
   Entry8* const h = heap_.data();
   size_t i = heap_size_++;
   while (i > 0) {
@@ -214,85 +220,91 @@ AStar::Entry8 AStar::heap_pop() {
   return top;
 }
 
-void AStar::purge(std::uint32_t gen) {
-  // Keeps the live entries (open cell, entry's g is the cell's g): at most one
-  // per open cell. Live entries have distinct keys, so the order in which
-  // they are popped does not depend on the heap's shape.
-  Entry8* const h = heap_.data();
-  const size_t cap = heap_.size();
-  auto live = [&](const Entry8& e) { return this->live(e, gen); };
-  size_t k = 0;
-  for (size_t j = 0; j < heap_size_; ++j)
-    if (live(h[j])) h[k++] = h[j];
-  heap_size_ = k;
-  for (size_t j = k / kArity + 1; j-- > 0;) sift_down(j, Entry8(h[j]));  // Floyd's heapify
-  // The stack, bottom (h[cap - 1]) to top, compacted towards the bottom in order.
-  size_t top = cap;
-  for (size_t j = cap; j-- > cap - stack_size_;)
-    if (live(h[j])) h[--top] = h[j];
-  stack_size_ = cap - top;
+AStar::Block* AStar::take_block(std::uint32_t tile, std::uint32_t gen) {
+  if (used_ == chunks_.size() * kChunkBlocks)
+    chunks_.push_back(std::make_unique<Block[]>(kChunkBlocks));  // value-initialised: gen 0
+  Block* const b = &chunks_[used_ / kChunkBlocks][used_ % kChunkBlocks];
+  ++used_;
+  b->gen = gen;
+  b->tile = tile;
+  std::fill(std::begin(b->g), std::end(b->g), kUnseen);
+  table_[tile] = b;
+  return b;
 }
 
-bool AStar::live(const Entry8& e, std::uint32_t gen) const {
-  const Node8& nd = nodes8_[static_cast<size_t>(e.index)];
-  const auto tag = static_cast<std::uint32_t>(nd.info >> 32);
-  return (tag >> 4) == gen && !(tag & kClosed) && nd.g == e.g;
-}
-
-void AStar::purge_lists(std::uint32_t gen) {
-  auto set_next = [](Listed8& l, std::uint32_t next) { l.link = (l.link & ~kLow32) | next; };
-  for (auto& head : head_) {
-    std::uint32_t prev = kNil;
-    for (std::uint32_t slot = head; slot != kNil;) {
-      Listed8& l = pool_[slot];
-      const auto next = static_cast<std::uint32_t>(l.link);
-      if (live({l.f, l.g, l.link >> 32}, gen)) {
-        prev = slot;
-      } else {
-        if (prev == kNil) head = next;
-        else set_next(pool_[prev], next);
-        set_next(l, free_);
-        free_ = slot;
-        --listed_;
-      }
-      slot = next;
-    }
+AStar::Memory AStar::memory() const {
+  Memory m;
+  m.blocks = used_;
+  m.map_cells = static_cast<size_t>(cells_);
+  m.table_bytes = table_.capacity() * sizeof(Block*);
+  m.bytes = chunks_.size() * kChunkBlocks * sizeof(Block) + m.table_bytes +
+            (heap_.capacity() + stack_.capacity()) * sizeof(Entry8) +
+            pool_.capacity() * sizeof(Listed8);
+  for (size_t k = 0; k < used_; ++k) {
+    const Block& b = chunks_[k / kChunkBlocks][k % kChunkBlocks];
+    if (b.gen != gen8_) continue;
+    for (const auto g : b.g) m.cells += g != kUnseen;
   }
+  return m;
 }
+
+namespace {
+
+// Cost of a move count pair (straight << 32 | diagonal): one rounding of exact integers.
+// (Signed conversions: both are below 2^32, and an unsigned 64-bit one costs a branch.)
+inline double value(std::uint64_t a, std::uint64_t b) {
+  return static_cast<double>(static_cast<std::int64_t>(a)) +
+         static_cast<double>(static_cast<std::int64_t>(b)) * kSqrt2;
+}
+inline double value(std::uint64_t pair) { return value(pair >> 32, pair & kLow32); }
+
+}  // namespace
 
 PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                          const Stopwatch& clock, PlanResult& out) {
   const Grid& grid = risk.grid();
-  const int w = grid.width(), hgt = grid.height(), n = grid.size();
-  if (nodes8_.size() != static_cast<size_t>(n)) {
-    nodes8_.assign(static_cast<size_t>(n), Node8{0.0, 0});
-    heap_.assign(2 * static_cast<size_t>(n) + 1, Entry8{0.0, 0.0, 0});
-    pool_.assign(static_cast<size_t>(n) + 1, Listed8{0.0, 0.0, 0});
+  const int w = grid.width(), hgt = grid.height();
+  const int tw = (w + kTile - 1) >> kTileBits;
+  if (table_.empty()) {
+    tiles_w_ = tw;
+    table_.assign(static_cast<size_t>(tw) * static_cast<size_t>((hgt + kTile - 1) >> kTileBits),
+                  nullptr);
   }
   const std::uint32_t gen = next_generation();
-  const std::uint64_t open = static_cast<std::uint64_t>(gen << 4) << 32;
-  Node8* const nodes = nodes8_.data();
-  Entry8* const buf = heap_.data();
-  const size_t cap = heap_.size();
-  heap_size_ = stack_size_ = 0;
+  gen8_ = gen;
+  used_ = 0;
+  Block** const table = table_.data();
+  // The block of tile t when this search owns one, else nullptr.
+  auto find = [&](std::uint32_t t) -> Block* {
+    Block* const b = table[t];
+    return b && b->gen == gen && b->tile == t ? b : nullptr;
+  };
+  auto tile_of = [&](int x, int y) {
+    return static_cast<std::uint32_t>((y >> kTileBits) * tw + (x >> kTileBits));
+  };
+  auto slot_of = [](int x, int y) { return ((y & (kTile - 1)) << kTileBits) | (x & (kTile - 1)); };
+
+  heap_size_ = 0;
+  stack_.clear();
+  pool_.clear();
   for (auto& head : head_) head = kNil;
   free_ = kNil;
-  bump_ = 0;
   listed_ = 0;
-  Listed8* const pool = pool_.data();
   auto key_of = [](double f) { return static_cast<std::int64_t>(f * kKeyScale); };
 
   const int gx = req.goal.x, gy = req.goal.y;
   const int s = grid.index(req.start), goal = grid.index(req.goal);
   const std::uint8_t* stat = grid.data().data();
-  nodes[s] = Node8{0.0, open};
-  // The open list: a 4-ary heap in buf[0, heap_size_) and a stack sorted in
-  // pop order in buf[cap - stack_size_, cap), top at buf[cap - stack_size_].
-  // An entry goes onto the stack when it comes before the stack's top, which
-  // keeps it sorted, else into the heap; a pop takes the better of the top
-  // and the heap's root, so the order is exactly one heap's. Along ties in f
-  // the node expanded next is usually the last one pushed and never enters
-  // the heap.
+  {
+    Block* const b = take_block(tile_of(req.start.x, req.start.y), gen);
+    b->g[slot_of(req.start.x, req.start.y)] = 0;
+  }
+  // The open list: a 4-ary heap in heap_[0, heap_size_) and a stack sorted
+  // in pop order, top at the back of stack_. An entry goes onto the stack
+  // when it comes before the stack's top, which keeps it sorted, else into
+  // the heap; a pop takes the better of the top and the heap's root, so the
+  // order is exactly one heap's. Along ties in f the node expanded next is
+  // usually the last one pushed and never enters the heap.
   //
   // Behind the heap, a bucket queue (Dial's, as for 4 connections): an entry
   // for the heap whose key floor(f * kKeyScale) exceeds the heap's key cur_
@@ -304,35 +316,42 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   // is at most cur_, so listed keys stay in (cur_, cur_ + kBuckets).
   // The heap thus holds one bucket (f within 1 / kKeyScale) and stays small.
   auto push = [&](const Entry8& en) {
-    if (stack_size_ == 0 || before(en, buf[cap - stack_size_])) {
-      if (heap_size_ + stack_size_ == cap) purge(gen);
-      buf[cap - ++stack_size_] = en;
+    if (stack_.empty() || before(en, stack_.back())) {
+      stack_.push_back(en);
       return;
     }
     const std::int64_t key = key_of(en.f);
     if (key <= cur_) {
-      if (heap_size_ + stack_size_ == cap) purge(gen);
       heap_push(en);
       return;
     }
-    std::uint32_t slot = free_;
-    if (slot == kNil && bump_ == pool_.size()) purge_lists(gen), slot = free_;
-    if (slot != kNil) free_ = static_cast<std::uint32_t>(pool[slot].link);
-    else slot = bump_++;
     std::uint32_t& head = head_[key & (kBuckets - 1)];
-    pool[slot] = {en.f, en.g, en.index << 32 | head};
+    const Listed8 l{en.f, en.g, en.index << 32 | head};
+    std::uint32_t slot = free_;
+    if (slot != kNil) {
+      free_ = static_cast<std::uint32_t>(pool_[slot].link);
+      pool_[slot] = l;
+    } else {
+      slot = static_cast<std::uint32_t>(pool_.size());
+      pool_.push_back(l);
+    }
     head = slot;
     ++listed_;
+  };
+  // The g of the cell of an entry (which has a block of this search), as a double.
+  auto g_of = [&](int index) {
+    const int y = row_of_(index), x = index - y * w;
+    return value(table[tile_of(x, y)]->g[slot_of(x, y)]);
   };
   // Moves the next non-empty list's live entries into the (empty) heap.
   auto refill = [&]() {
     while (heap_size_ == 0 && listed_ > 0) {
       std::uint32_t& head = head_[++cur_ & (kBuckets - 1)];
       for (std::uint32_t slot = head; slot != kNil;) {
-        Listed8& l = pool[slot];
+        Listed8& l = pool_[slot];
         const auto next = static_cast<std::uint32_t>(l.link);
         const Entry8 en{l.f, l.g, l.link >> 32};
-        if (live(en, gen)) heap_push(en);
+        if (en.g == g_of(static_cast<int>(en.index))) heap_push(en);  // else superseded
         l.link = (l.link & ~kLow32) | free_;
         free_ = slot;
         --listed_;
@@ -341,7 +360,12 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       head = kNil;
     }
   };
-  const double f0 = octile(std::abs(req.start.x - gx), std::abs(req.start.y - gy));
+  auto h_of = [&](int x, int y) {  // octile distance to the goal as (straight, diagonal)
+    const int dx = std::abs(x - gx), dy = std::abs(y - gy);
+    const int lo = std::min(dx, dy), hi = std::max(dx, dy);
+    return (static_cast<std::uint64_t>(hi - lo) << 32) | static_cast<std::uint64_t>(lo);
+  };
+  const double f0 = value(h_of(req.start.x, req.start.y));
   cur_ = key_of(f0);
   push({f0, 0.0, static_cast<std::uint64_t>(s)});
   const RowOf row_of = row_of_;
@@ -353,67 +377,85 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     out.stats.generated = generated;
     return st;
   };
+  // Pair increments of a straight and a diagonal move.
+  constexpr std::uint64_t kStraight = std::uint64_t{1} << 32, kDiagonal = 1;
 
   for (;;) {
     if (heap_size_ == 0) refill();
-    if (stack_size_ == 0 && heap_size_ == 0) break;
+    if (stack_.empty() && heap_size_ == 0) break;
     Entry8 e;
-    if (stack_size_ > 0 && (heap_size_ == 0 || before(buf[cap - stack_size_], buf[0]))) {
-      e = buf[cap - stack_size_--];
+    if (!stack_.empty() && (heap_size_ == 0 || before(stack_.back(), heap_[0]))) {
+      e = stack_.back();
+      stack_.pop_back();
       // Heap and lists empty: the popped key may exceed cur_; move cur_ up to it.
       if (heap_size_ == 0) cur_ = std::max(cur_, key_of(e.f));
     } else {
       e = heap_pop();
     }
     const int i = static_cast<int>(e.index);
-    Node8& cur = nodes[i];
-    if (((cur.info >> 32) & kClosed) || e.g > cur.g) continue;  // stale
+    const int y = row_of(i), x = i - y * w;
+    Block* const cb = table[tile_of(x, y)];  // an entry's cell has a block of this search
+    const std::uint64_t gp = cb->g[slot_of(x, y)];
+    if (e.g > value(gp)) continue;  // stale: the cell was reached more cheaply since
     if (i == goal) {
-      const auto depth = static_cast<int>(cur.info & kLow32);
+      const auto depth = static_cast<int>((gp >> 32) + (gp & kLow32));
       out.path.resize(static_cast<size_t>(depth) + 1);
-      int ci = goal, cx = gx, cy = gy;
+      int cx = gx, cy = gy;
       for (int k = depth;; --k) {
         out.path[static_cast<size_t>(k)] = {{cx, cy}, req.t0 + k};
         if (k == 0) break;
-        const auto d = static_cast<int>((nodes[ci].info >> 32) & 7);
+        const int d = table[tile_of(cx, cy)]->dir[slot_of(cx, cy)];
         cx -= kDx[d];
         cy -= kDy[d];
-        ci -= kDy[d] * w + kDx[d];
       }
-      out.cost = cur.g;
+      out.cost = value(gp);
       return done(PlanStatus::found);
     }
     if (max_exp > 0 && expansions >= max_exp) return done(PlanStatus::limit_reached);
     if (timed_limit && (expansions & 1023) == 0 && clock.elapsed_ms() > limit.max_time_ms)
       return done(PlanStatus::limit_reached);
-    cur.info |= static_cast<std::uint64_t>(kClosed) << 32;
     ++expansions;
 
-    const int y = row_of(i), x = i - y * w;
-    const auto ndepth = (cur.info & kLow32) + 1;
-    const int depth = static_cast<int>(ndepth);
+    const int depth = static_cast<int>((gp >> 32) + (gp & kLow32)) + 1;
     const bool right = x + 1 < w, left = x > 0, down = y + 1 < hgt, up = y > 0;
-    auto relax = [&](int m, double step) {
+    // Inside its tile (not on the tile's rim), all 8 neighbours are in the cell's block.
+    const bool inner = static_cast<unsigned>((x & (kTile - 1)) - 1) < kTile - 2 &&
+                       static_cast<unsigned>((y & (kTile - 1)) - 1) < kTile - 2;
+    // The moves allowed, as a mask built without branches: on the grid, the
+    // target free in the arrival layer, and for a diagonal both orthogonal
+    // neighbours free of static cells. Reads off the grid go to cell i itself
+    // (their bit is masked off anyway).
+    const std::uint8_t* const layer = risk.layer(depth);
+    const int ir = right ? i + 1 : i, il = left ? i - 1 : i;
+    const int id = down ? i + w : i, iu = up ? i - w : i;
+    const unsigned sr = right & !stat[ir], sd = down & !stat[id], sl = left & !stat[il],
+                   su = up & !stat[iu];
+    const int idr = right && down ? i + w + 1 : i, idl = left && down ? i + w - 1 : i;
+    const int iul = left && up ? i - w - 1 : i, iur = right && up ? i - w + 1 : i;
+    unsigned moves = (right & !layer[ir]) | (down & !layer[id]) << 1 | (left & !layer[il]) << 2 |
+                     (up & !layer[iu]) << 3 | (sr & sd & !layer[idr]) << 4 |
+                     (sl & sd & !layer[idl]) << 5 | (sl & su & !layer[iul]) << 6 |
+                     (sr & su & !layer[iur]) << 7;
+    while (moves != 0) {  // in direction order, as the ties need
+      const int m = __builtin_ctz(moves);
+      moves &= moves - 1;
       const int nx = x + kDx[m], ny = y + kDy[m];
       const int ni = i + kDy[m] * w + kDx[m];
-      if (risk.blocked(ni, depth)) return;
-      Node8& nb = nodes[ni];
-      const double g = e.g + step;
-      const auto tag = static_cast<std::uint32_t>(nb.info >> 32);
-      if ((tag >> 4) == gen && ((tag & kClosed) || g >= nb.g)) return;
-      nb = Node8{g, open | (static_cast<std::uint64_t>(m) << 32) | ndepth};
-      push({g + octile(std::abs(nx - gx), std::abs(ny - gy)), g, static_cast<std::uint64_t>(ni)});
+      const int slot = slot_of(nx, ny);
+      const std::uint64_t ng = gp + (m < 4 ? kStraight : kDiagonal);
+      const double g = value(ng);
+      Block* b = cb;
+      if (!inner) {
+        const std::uint32_t t = tile_of(nx, ny);
+        b = find(t);
+        if (!b) b = take_block(t, gen);  // a new block: the cell is unseen, so it is written
+      }
+      if (g >= value(b->g[slot])) continue;  // equal pairs give equal values; kUnseen is above all
+      b->g[slot] = ng;
+      b->dir[slot] = static_cast<std::uint8_t>(m);
+      push({value(ng + h_of(nx, ny)), g, static_cast<std::uint64_t>(ni)});
       ++generated;
-    };
-    if (right) relax(0, 1.0);
-    if (down) relax(1, 1.0);
-    if (left) relax(2, 1.0);
-    if (up) relax(3, 1.0);
-    // Diagonals: both orthogonal neighbours free of static cells.
-    if (right && down && !stat[i + 1] && !stat[i + w]) relax(4, kSqrt2);
-    if (left && down && !stat[i - 1] && !stat[i + w]) relax(5, kSqrt2);
-    if (left && up && !stat[i - 1] && !stat[i - w]) relax(6, kSqrt2);
-    if (right && up && !stat[i + 1] && !stat[i - w]) relax(7, kSqrt2);
+    }
   }
   return done(PlanStatus::no_path);
 }

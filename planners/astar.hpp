@@ -31,37 +31,55 @@
 // entry at the same f would need a smaller g, i.e. a smaller f), so each
 // is sized at one entry per cell.
 //
-// 8-connected open list (costs 1 and sqrt 2, in double precision): a 4-ary
-// heap plus a stack kept sorted in pop order, sharing one buffer of 2
-// entries per cell. A pushed entry goes onto the stack when it comes before
-// the stack's top, else into the heap; a pop takes the better of the top
-// and the heap's root, so the order is exactly that of one priority queue.
-// Along ties in f the node expanded next is mostly the one just pushed,
-// which then never enters the heap. Deletion is lazy: entries superseded by
-// a better g or a closed cell are skipped on pop, and all dropped at once
-// (heap rebuilt, stack compacted in order) when the buffer is full; live
-// entries are at most one per open cell, so the buffer never overflows.
-// Behind the heap sits a bucket queue keyed on floor(f * kKeyScale): an
-// entry for the heap with a key above the heap's key waits unsorted in its
-// key's list (linked through a pool of n + 1 slots, purged when full), and
-// a list moves into the heap when the heap runs dry. The key is monotone in
-// f, so this keeps the exact (f, g, index) order; the heap holds one bucket
-// instead of the whole frontier.
+// 8-connected costs, exact: a path of a straight and b diagonal moves has
+// g = a + b sqrt 2, kept as the integer pair (a, b); the heuristic (octile)
+// is the pair (hi - lo, lo) of the axis distances, so f is a pair too. Every
+// comparison is on value(a, b) = double(a) + double(b) * sqrt 2, one rounding
+// from the same integers: equal pairs give equal doubles, and two different
+// pairs differ by at least 1 / (2 sqrt 2 max(|b|)) (|2 q^2 - p^2| >= 1), far
+// above that rounding for paths of fewer than about 10^7 moves, so the order
+// is the exact one. Ties in f are therefore exact ties (summing 1 and sqrt 2
+// along a path in double precision made equal costs differ in the last bits).
+// With exact consistent costs a closed cell can never be improved: no closed
+// bit is needed, and the arrival depth is a + b.
+//
+// 8-connected open list: a 4-ary heap plus a stack kept sorted in pop order.
+// A pushed entry goes onto the stack when it comes before the stack's top,
+// else into the heap; a pop takes the better of the top and the heap's root,
+// so the order is exactly that of one priority queue. Along ties in f the
+// node expanded next is mostly the one just pushed, which then never enters
+// the heap. Deletion is lazy: an entry whose g is above its cell's is
+// skipped on pop. Behind the heap sits a bucket queue keyed on floor(f *
+// kKeyScale): an entry for the heap with a key above the heap's key waits
+// unsorted in its key's list, and a list moves into the heap when the heap
+// runs dry. The key is monotone in f, so this keeps the exact (f, g, index)
+// order; the heap holds one bucket instead of the whole frontier.
+//
+// 8-connected memory grows with the search, not with the map: the grid is cut
+// into 8 x 8 tiles, and a tile gets a block (64 g pairs and 64 parent
+// directions, 584 bytes) from a pool the first time this search writes one
+// of its cells. A table of one pointer per tile (1/8 byte per map cell) finds
+// the block; a block belongs to the current search when its header carries
+// the search's generation and the tile's number, so nothing is cleared
+// between calls (a new block fills its 64 g with "unseen"). The pool and the
+// open lists keep their size for the next call. memory() reports the bytes
+// and the cells the last 8-connected search touched.
 //
 // Risk cost: a RiskMap with a cost (RiskMap::has_cost(), the risk_cost
 // model) is searched by CostAStar instead (planners/cost_astar.hpp: the
 // same 2-D search with length + risk.cost(cell, depth) per move).
 //
-// Memory: one flat node array per connectivity indexed by cell, each node
-// tagged with a generation stamp (no clearing between calls), holding g, a
-// closed bit and the direction of the move from its parent (the parent is
-// index - offset[direction]). Row and column come from a multiply-shift
-// reciprocal of the width instead of a division. After the first call on a
-// grid of a given size and connectivity, solve() allocates nothing (the
-// result's path reuses its capacity).
+// 4-connected memory: one flat node array indexed by cell, each node tagged
+// with a generation stamp (no clearing between calls), holding g, a closed
+// bit and the direction of the move from its parent (the parent is index -
+// offset[direction]); 24 bytes per map cell with the two lists. Row and
+// column come from a multiply-shift reciprocal of the width instead of a
+// division. Once the memory has grown to a search's size, solve() allocates
+// nothing (the result's path reuses its capacity).
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/timer.hpp"
@@ -82,15 +100,11 @@ class AStar final : public Planner {
   static constexpr std::uint32_t kClosed = 8;
   static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1;
 
-  // Nodes and entries are 64-bit words and doubles, no int fields: a store
+  // 4-connected nodes and entries are 64-bit words, no int fields: a store
   // through an int may alias the RiskMap's int members, which would make the
   // compiler reload them after every store of the inner loop.
   // 4-connected: tag << 32 | g, g being the number of moves (the arrival depth).
   using Node4 = std::uint64_t;
-  struct Node8 {
-    double g;
-    std::uint64_t info;  // tag << 32 | depth (moves from the start)
-  };
   struct Entry8 {
     double f;
     double g;
@@ -112,6 +126,34 @@ class AStar final : public Planner {
     }
   };
 
+ public:
+  /// What the last 8-connected search held: `bytes` of search memory (node
+  /// blocks, open lists and the tile table, by capacity), `cells` it reached
+  /// (g written at least once), `blocks` it used, `map_cells` of the grid.
+  struct Memory {
+    size_t bytes = 0;
+    size_t table_bytes = 0;  // of which the tile table (1/8 byte per map cell)
+    size_t cells = 0;
+    size_t blocks = 0;
+    size_t map_cells = 0;
+  };
+  Memory memory() const;
+
+ private:
+  // An 8-connected block: the 8 x 8 cells of one tile, row-major.
+  static constexpr int kTileBits = 3;
+  static constexpr int kTile = 1 << kTileBits;
+  static constexpr int kBlockCells = kTile * kTile;
+  static constexpr std::uint64_t kUnseen = ~std::uint64_t{0};  // g of a cell not reached yet
+  struct Block {
+    std::uint32_t gen;   // search that owns the block
+    std::uint32_t tile;  // tile it holds
+    std::uint64_t g[kBlockCells];   // straight << 32 | diagonal moves; kUnseen
+    std::uint8_t dir[kBlockCells];  // direction of the move from the parent
+  };
+  static constexpr size_t kChunkBlocks = 32;  // blocks allocated at a time
+  Block* take_block(std::uint32_t tile, std::uint32_t gen);  // a fresh block for `tile`
+
   std::uint32_t next_generation();
   PlanStatus solve4(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
                     const Stopwatch& clock, PlanResult& out);
@@ -120,9 +162,6 @@ class AStar final : public Planner {
   void heap_push(const Entry8& e);
   Entry8 heap_pop();
   void sift_down(size_t i, const Entry8& e);  // places e at or below slot i
-  void purge(std::uint32_t gen);  // drops superseded entries from heap and stack
-  bool live(const Entry8& e, std::uint32_t gen) const;  // open cell, entry's g is the cell's g
-  void purge_lists(std::uint32_t gen);  // drops superseded entries from the bucket lists
 
   // 8-connected bucket lists: entry of a singly linked list (pool slot).
   struct Listed8 {
@@ -140,14 +179,19 @@ class AStar final : public Planner {
   std::uint32_t generation_ = 0;
   std::vector<Node4> nodes4_;
   std::vector<std::uint64_t> level_, next_;  // 4-connected open lists
-  std::vector<Node8> nodes8_;
-  std::vector<Entry8> heap_;  // 8-connected open list: heap at the front, stack at the back
-  size_t heap_size_ = 0, stack_size_ = 0;
+  int tiles_w_ = 0;  // tiles per row
+  std::vector<Block*> table_;  // per tile: its block (valid when gen and tile match)
+  std::vector<std::unique_ptr<Block[]>> chunks_;  // the block pool, kChunkBlocks each
+  size_t used_ = 0;  // blocks taken by the current search
+  std::vector<Entry8> heap_;   // 8-connected open list: the heap
+  std::vector<Entry8> stack_;  // and the stack, top at the back
+  size_t heap_size_ = 0;
   std::vector<Listed8> pool_;  // bucket list entries; free slots chained from free_
-  std::uint32_t free_ = kNil, bump_ = 0;
+  std::uint32_t free_ = kNil;
   std::uint32_t head_[kBuckets] = {};
   std::int64_t cur_ = 0;  // key of the heap's bucket: floor(f * kKeyScale)
   size_t listed_ = 0;  // entries in the bucket lists
+  std::uint32_t gen8_ = 0;  // generation of the last 8-connected search
   CostAStar cost_search_;  // maps with a risk cost
 };
 

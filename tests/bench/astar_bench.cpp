@@ -10,7 +10,9 @@
 //   expanded (1998 expansions 4-connected, 999 8-connected).
 //
 // Counters: expansions_per_s (rate over CPU time), expansions and generated
-// (per query), cost (path length).
+// (per query), cost (path length); 8-connected also search_bytes (the
+// planner's search memory after the query, AStar::memory(), tile table
+// included), touched (cells whose g was written) and bytes_per_touched.
 #include <benchmark/benchmark.h>
 
 #include <boost/random/bernoulli_distribution.hpp>
@@ -81,6 +83,12 @@ void run_queries(benchmark::State& state, Grid grid) {
   state.counters["generated"] =
       benchmark::Counter(static_cast<double>(generated), benchmark::Counter::kAvgIterations);
   state.counters["cost"] = res.cost;
+  if (state.range(0) == 8) {
+    const AStar::Memory m = astar.memory();
+    state.counters["search_bytes"] = static_cast<double>(m.bytes);
+    state.counters["touched"] = static_cast<double>(m.cells);
+    state.counters["bytes_per_touched"] = static_cast<double>(m.bytes) / static_cast<double>(m.cells);
+  }
 }
 
 void BM_AStarRandom(benchmark::State& state) { run_queries(state, solvable_random_map()); }

@@ -215,3 +215,45 @@ TEST(AStar, ReusedMemoryGivesTheSameAnswers) {
 }
 
 }  // namespace
+
+namespace {
+
+// 8-connected search memory grows with the search, not with the map: on a
+// 4096 x 4096 grid (16.8 M cells; the old layout preallocated 88 bytes per
+// cell, 1.48 GB), a query in a walled 64 x 64 room touches a few thousand
+// cells and holds a few hundred kilobytes besides the tile table (1/8 byte
+// per map cell). A second, larger search on the same planner grows it.
+TEST(AStar, EightConnectedMemoryGrowsWithTheSearch) {
+  constexpr int kSide = 4096;
+  Grid g(kSide, kSide, Connectivity::eight);
+  for (int k = 0; k <= 65; ++k) {  // the room's walls: cells 1000..1065 in x and y
+    g.set_blocked({1000 + k, 1000}, true);
+    g.set_blocked({1000 + k, 1065}, true);
+    g.set_blocked({1000, 1000 + k}, true);
+    g.set_blocked({1065, 1000 + k}, true);
+  }
+  for (int y = 1001; y < 1060; ++y) g.set_blocked({1032, y}, true);  // a wall inside, open at the bottom
+  RiskMap risk;
+  risk.reset(g, 1);
+  AStar a;
+  PlanResult r;
+  a.solve({{1010, 1010}, {1050, 1010}, 0}, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  const AStar::Memory m = a.memory();
+  EXPECT_EQ(m.map_cells, static_cast<size_t>(kSide) * kSide);
+  EXPECT_EQ(m.table_bytes, m.map_cells / 64 * sizeof(void*));  // one pointer per 8 x 8 tile
+  EXPECT_GT(m.cells, 1000u);
+  EXPECT_LE(m.cells, 64u * 64u);  // the room's free cells
+  EXPECT_LE(m.blocks, 9u * 9u);   // the tiles over the room
+  // Bytes besides the table: blocks (a pool grown 32 at a time) and the open lists.
+  const size_t search = m.bytes - m.table_bytes;
+  EXPECT_LE(search, 64 * m.cells + 32 * 1024) << search << " bytes for " << m.cells << " cells";
+  EXPECT_LE(m.bytes, 4u * 1024 * 1024);  // against 1.48 GB preallocated before
+
+  // A larger search on the same planner grows the memory.
+  a.solve({{0, 0}, {300, 200}, 0}, risk, {}, r);
+  ASSERT_EQ(r.status, PlanStatus::found);
+  EXPECT_GE(a.memory().bytes, m.bytes);
+}
+
+}  // namespace
