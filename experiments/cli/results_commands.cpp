@@ -55,13 +55,8 @@ namespace foresight::experiments::cli {
 
 int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
   const po::options_description opts = dir_options("foresight summary");
-  po::positional_options_description pos;
-  pos.add("dir", 1);
-  const auto vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    print_help(std::cout, opts, pos);
-    return 0;
-  }
+  po::variables_map vm;
+  if (!parse_dir_command(args, opts, vm)) return 0;
   if (!vm.count("dir")) throw Usage("missing the results directory");
   const fs::path dir = vm["dir"].as<std::string>();
   const std::string db = (dir / "results.db").string();
@@ -95,13 +90,8 @@ po::options_description export_options() {
 
 int cmd_export(const std::vector<std::string>& args) {
   const po::options_description opts = export_options();
-  po::positional_options_description pos;
-  pos.add("dir", 1);
-  const auto vm = parse(args, opts, pos);
-  if (vm.count("help")) {
-    print_help(std::cout, opts, pos);
-    return 0;
-  }
+  po::variables_map vm;
+  if (!parse_dir_command(args, opts, vm)) return 0;
   if (!vm.count("dir")) throw Usage("missing the results directory");
   if (!vm.count("csv") && !vm.count("csv-calls") && !vm.count("ompl"))
     throw Usage("export needs --csv FILE, --csv-calls FILE or --ompl OUTDIR");
