@@ -31,11 +31,6 @@ inline std::uint64_t key4(std::uint32_t g, int index) {
   return (static_cast<std::uint64_t>(g) << 32) | (~static_cast<std::uint32_t>(index));
 }
 
-inline double octile(int dx, int dy) {
-  const int lo = std::min(dx, dy), hi = std::max(dx, dy);
-  return (hi - lo) + kSqrt2 * lo;
-}
-
 }  // namespace
 
 void AStar::clear() {
