@@ -39,18 +39,14 @@
 #include "estimators/estimator.hpp"
 #include "worlds/axis_bounce.hpp"
 #include "worlds/gaussian_sensor.hpp"
+#include "testing/plugin_case.hpp"
 #include "worlds/world.hpp"
 
 namespace foresight::testing {
 
-/// One estimator under test: its name (a test name: letters, digits, '_')
-/// and how to make a fresh instance with its defaults.
-struct EstimatorCase {
-  std::string name;
-  std::function<std::unique_ptr<estimators::Estimator>()> make;
-  static std::string name_of(const ::testing::TestParamInfo<EstimatorCase>& info) { return info.param.name; }
-};
-inline void PrintTo(const EstimatorCase& c, std::ostream* os) { *os << c.name; }
+/// One estimator under test (testing/plugin_case.hpp): its name and a maker
+/// of fresh instances with its defaults.
+using EstimatorCase = PluginCase<estimators::Estimator>;
 
 using estimators::Estimator;
 using estimators::EstimatorSetup;

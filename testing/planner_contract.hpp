@@ -27,17 +27,13 @@
 
 #include "core/random.hpp"
 #include "planners/planner.hpp"
+#include "testing/plugin_case.hpp"
 
 namespace foresight::testing {
 
-/// One planner under test: its name (a test name: letters, digits, '_') and
-/// how to make a fresh instance with its defaults.
-struct PlannerCase {
-  std::string name;
-  std::function<std::unique_ptr<planners::Planner>()> make;
-  static std::string name_of(const ::testing::TestParamInfo<PlannerCase>& info) { return info.param.name; }
-};
-inline void PrintTo(const PlannerCase& c, std::ostream* os) { *os << c.name; }
+/// One planner under test (testing/plugin_case.hpp): its name and a maker of
+/// fresh instances with its defaults.
+using PlannerCase = PluginCase<planners::Planner>;
 
 class PlannerContract : public ::testing::TestWithParam<PlannerCase> {
  protected:
