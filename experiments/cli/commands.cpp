@@ -164,16 +164,19 @@ ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins) {
   return spec;
 }
 
-// Parses a command whose one positional argument is the experiment file;
-// false when it printed its help.
-bool parse_experiment_command(const std::vector<std::string>& args,
-                              const po::options_description& opts, po::variables_map& vm) {
+bool parse_positional_command(const std::vector<std::string>& args, const po::options_description& opts,
+                              const char* positional, po::variables_map& vm) {
   po::positional_options_description pos;
-  pos.add("experiment", 1);
+  pos.add(positional, 1);
   vm = parse(args, opts, pos);
   if (!vm.count("help")) return true;
   print_help(std::cout, opts, pos);
   return false;
+}
+
+bool parse_experiment_command(const std::vector<std::string>& args,
+                              const po::options_description& opts, po::variables_map& vm) {
+  return parse_positional_command(args, opts, "experiment", vm);
 }
 
 Study load_study(const po::variables_map& vm, const Plugins& plugins) {
@@ -243,22 +246,19 @@ void trial_options(po::options_description& opts) {
       "trial", po::value<int>(), "trial index")("config", po::value<std::string>(), "configuration index or label (0)");
 }
 
-// Parses a command whose one positional argument is a results directory;
-// false when it printed its help.
 bool parse_dir_command(const std::vector<std::string>& args, const po::options_description& opts,
                        po::variables_map& vm) {
-  po::positional_options_description pos;
-  pos.add("dir", 1);
-  vm = parse(args, opts, pos);
-  if (!vm.count("help")) return true;
-  print_help(std::cout, opts, pos);
-  return false;
+  return parse_positional_command(args, opts, "dir", vm);
+}
+
+const std::string& dir_argument(const po::variables_map& vm) {
+  if (!vm.count("dir")) throw Usage("missing the results directory");
+  return vm["dir"].as<std::string>();
 }
 
 RecordedTrial recorded_trial(const po::variables_map& vm, const Plugins& plugins) {
-  if (!vm.count("dir")) throw Usage("missing the results directory");
   RecordedTrial rt;
-  rt.db = results_db(vm["dir"].as<std::string>());
+  rt.db = results_db(dir_argument(vm));
   rt.spec = load_recorded_experiment(rt.db, plugins);
   rt.config = config_index(vm, rt.spec);
   rt.trial = trial_index(vm, rt.spec);

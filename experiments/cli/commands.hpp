@@ -48,8 +48,11 @@ Overrides overrides_of(const po::variables_map& vm);
 const std::string& experiment_file(const po::variables_map& vm);
 /// The experiment, loaded and checked as runnable.
 ExperimentSpec load(const po::variables_map& vm, const Plugins& plugins);
-/// Parses a command whose one positional argument is the experiment file;
-/// false when it printed its help.
+/// Parses a command whose one positional argument is `positional` (an
+/// option name); false when it printed its help.
+bool parse_positional_command(const std::vector<std::string>& args, const po::options_description& opts,
+                              const char* positional, po::variables_map& vm);
+/// The same with the experiment file as the positional argument.
 bool parse_experiment_command(const std::vector<std::string>& args, const po::options_description& opts,
                               po::variables_map& vm);
 
@@ -75,10 +78,11 @@ int method_index(const ExperimentSpec& spec, const std::string& label, const cha
 std::string result_text(const TrialResult& r);
 /// The options replay and render share: DIR, --trial, --config.
 void trial_options(po::options_description& opts);
-/// Parses a command whose one positional argument is a results directory;
-/// false when it printed its help.
+/// The same with a results directory ("dir") as the positional argument.
 bool parse_dir_command(const std::vector<std::string>& args, const po::options_description& opts,
                        po::variables_map& vm);
+/// The results directory a command was given (a Usage error without one).
+const std::string& dir_argument(const po::variables_map& vm);
 /// One trial of a results directory: its database, experiment and indices.
 struct RecordedTrial {
   std::string db;

@@ -57,8 +57,7 @@ int cmd_summary(const std::vector<std::string>& args, const Plugins& plugins) {
   const po::options_description opts = dir_options("foresight summary");
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
-  if (!vm.count("dir")) throw Usage("missing the results directory");
-  const fs::path dir = vm["dir"].as<std::string>();
+  const fs::path dir = dir_argument(vm);
   const std::string db = (dir / "results.db").string();
   if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
   const ExperimentSpec spec = load_recorded_experiment(db, plugins);
@@ -92,10 +91,10 @@ int cmd_export(const std::vector<std::string>& args) {
   const po::options_description opts = export_options();
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
-  if (!vm.count("dir")) throw Usage("missing the results directory");
+  const std::string dir = dir_argument(vm);
   if (!vm.count("csv") && !vm.count("csv-calls") && !vm.count("ompl"))
     throw Usage("export needs --csv FILE, --csv-calls FILE or --ompl OUTDIR");
-  const std::string db = (fs::path(vm["dir"].as<std::string>()) / "results.db").string();
+  const std::string db = (fs::path(dir) / "results.db").string();
   if (!fs::is_regular_file(db)) throw InputError(db, "no results database");
   // Refuse what makes no sense before writing anything.
   const std::string kind = results_kind(db);

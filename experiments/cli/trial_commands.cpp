@@ -118,8 +118,7 @@ int cmd_report(const std::vector<std::string>& args) {
     print_help(std::cout, opts, pos);
     return 0;
   }
-  if (!vm.count("dir")) throw Usage("missing the results directory");
-  const std::string dir = vm["dir"].as<std::string>();
+  const std::string dir = dir_argument(vm);
   ReportInfo info;
   const std::string html = make_report(dir, ReportOptions{}, &info);
   const fs::path out = fs::path(dir) / "report.html";
@@ -153,7 +152,7 @@ int cmd_render(const std::vector<std::string>& args, const Plugins& plugins) {
   const po::options_description opts = render_options();
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
-  if (!vm.count("dir")) throw Usage("missing the results directory");
+  (void)dir_argument(vm);  // said before a missing --out, as every command on a directory does
   if (!vm.count("out")) throw Usage("missing --out FIG.pdf|FIG.svg|FIG.png");
   const std::string out = vm["out"].as<std::string>();
   if (figure_format(out).empty()) throw InputError(out, "expected a file name ending in .pdf, .svg or .png");
@@ -208,8 +207,7 @@ int cmd_plot(const std::vector<std::string>& args) {
   const po::options_description opts = plot_options();
   po::variables_map vm;
   if (!parse_dir_command(args, opts, vm)) return 0;
-  if (!vm.count("dir")) throw Usage("missing the results directory");
-  const std::string dir = vm["dir"].as<std::string>();
+  const std::string dir = dir_argument(vm);
   if (!vm.count("list") && !vm.count("figure")) throw Usage("plot needs --figure NAME (--list shows the names)");
   if (vm.count("figure") && !vm.count("out")) throw Usage("missing --out F.pdf|F.svg|F.png");
   FigureSize size;
