@@ -90,7 +90,9 @@ namespace foresight::planners {
 
 class AStar final : public Planner {
  public:
-  PlannerCapabilities capabilities() const override { return {.timed = true}; }
+  PlannerCapabilities capabilities() const override {
+    return {.timed = true, .reads_within_reach = true};
+  }
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
   void clear() override;

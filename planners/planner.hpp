@@ -65,6 +65,12 @@ struct PlannerCapabilities {
   bool incremental = false;  // repairs its previous search
   bool anytime = false;
   bool continuous = false;
+  // Reads layer k (but the final one) only at cells within Chebyshev
+  // distance RiskMap::reach_of(k) = k + 1 of the start: the trial then lets
+  // the risk model build each layer only there (RiskMap::set_reach). The
+  // grid searches that read layer g at depth g (and a move's target cell one
+  // layer early, for the swap check).
+  bool reads_within_reach = false;
 };
 
 /// The opening the grid planners' solve() share: clears `out` (keeping its

@@ -30,10 +30,21 @@ void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
 }
 
 void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius,
-                         int first, int count) {
+                         int first, int count, int radius) {
   const Grid& g = *grid_;
   count = std::min(count, layers_ - first);
   if (count <= 0) return;
+  if (reach_on_ && radius >= 0) {
+    // The gate's cells lie within max(1/2, r) of the mean on each axis (the
+    // mean's own cell, and the box below with r = min(sqrt(gamma var),
+    // max_radius)); a margin of 1e-9 cells keeps every gate that meets the square.
+    auto misses = [&](double m, double var, int o) {
+      const double d = std::abs(m - static_cast<double>(o)) - radius - 1e-9;
+      const double cap = static_cast<double>(max_radius);
+      return d > 0.5 && d * d > std::min(gamma * std::max(var, 0.0), cap * cap);
+    };
+    if (misses(mean.x(), cov(0, 0), reach_.x) || misses(mean.y(), cov(1, 1), reach_.y)) return;
+  }
   auto mark = [&](int index) {
     for (int l = first; l < first + count; ++l) block(index, l);
   };
@@ -564,10 +575,32 @@ void RiskMap::stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, d
             nullptr);
 }
 
+namespace {
+// False when the stamp box of N(m, var) on one axis (axis_box: the cells
+// that meet m +- (r sd + 1/2 + e)) surely misses the cells o - radius ..
+// o + radius: |m - o| - radius - 1/2 - e > r sd, tested without a square
+// root and with a margin of 1e-9 cells, so that no box that meets them is
+// ever left out.
+inline bool axis_meets(double m, double var, double r, double e, int o, int radius) {
+  const double d = std::abs(m - static_cast<double>(o)) - radius - 0.5 - e - 1e-9;
+  return !(d > 0.0 && d * d > r * r * std::max(var, 0.0));
+}
+}  // namespace
+
 void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation,
-                             int layer) {
+                             int layer, int radius) {
   const int n = f.components(k, i);
   const double r = truncation_sigmas(truncation);
+  if (reach_on_ && radius >= 0) {
+    bool meets = false;
+    for (int j = 0; j < std::max(n, 1) && !meets; ++j) {
+      const Vec2& m = n <= 1 ? f.mean(k, i) : f.mean(k, i, j);
+      const Mat2& c = n <= 1 ? f.cov(k, i) : f.cov(k, i, j);
+      meets = axis_meets(m.x(), c(0, 0), r, extent, reach_.x, radius) &&
+              axis_meets(m.y(), c(1, 1), r, extent, reach_.y, radius);
+    }
+    if (!meets) return;
+  }
   float* dst = free_probability(layer);
   if (n <= 1) return stamp_box(f.mean(k, i), f.cov(k, i), extent, r, truncation, 1.0, dst, nullptr);
   // A mixture: p_i = sum_j w_j p_ij over the union of the components' boxes,

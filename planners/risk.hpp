@@ -145,9 +145,11 @@ class RiskMap {
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
   }
   /// Marks the cells inside the gate of N(mean, cov) in layers
-  /// first .. first + count - 1 (the gate is evaluated once for all).
+  /// first .. first + count - 1 (the gate is evaluated once for all). With a
+  /// reach set and `radius` >= 0, a gate whose box lies wholly outside the
+  /// square of that Chebyshev radius about the reach's origin is left out.
   void block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius, int first,
-                  int count = 1);
+                  int count = 1, int radius = -1);
   /// Cells blocked by dynamic obstacles in a layer (for statistics).
   int dynamic_blocked(int layer) const;
   /// Copies layer `from` (blocked bytes, and probabilities when on) onto layer `to`.
@@ -172,10 +174,41 @@ class RiskMap {
   /// N(mean, cov) (extent and truncation as in the header).
   void stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, double truncation,
                       int layer, double weight = 1.0);
-  /// Stamps obstacle i of forecast tick k, its mixture or its Gaussian, into `layer`.
-  void stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation, int layer);
+  /// Stamps obstacle i of forecast tick k, its mixture or its Gaussian, into
+  /// `layer`. With a reach set and `radius` >= 0, an obstacle whose stamp box
+  /// lies wholly outside the square of Chebyshev radius `radius` about the
+  /// reach's origin is left out (the cells inside get exactly what a full
+  /// stamp would give them, bit for bit).
+  void stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation, int layer,
+                      int radius = -1);
   /// Blocked bytes of layers [first, last] = static | (p > epsilon).
   void block_above(double epsilon, int first, int last);
+
+  // ---- Reach ---------------------------------------------------------------
+  /// Declares that the layers will be read only where a robot at `origin`,
+  /// making at most one move (8-connected) per tick, can look: layer k at the
+  /// cells within Chebyshev distance reach_of(k) = k + 1 of it (it is within
+  /// k moves, and a move's swap check reads its target cell in the layer
+  /// before the arrival); the final layer, clamped for every later tick, is
+  /// read anywhere. A model may then build a layer only there: the
+  /// probability models leave out of layer k (and of the beyond-the-horizon
+  /// layers copied from it, with their radius) every obstacle whose stamp
+  /// lies wholly outside its square, and the gate models every gate, so a
+  /// layer is exact within reach and holds a subset of the obstacles outside
+  /// it. For a robot on a 200 x 200 map with 2000 obstacles this stamps about
+  /// a hundred of the 12 000 stamps of H = 5 (docs/performance.md). The
+  /// trial sets it for planners that declare
+  /// PlannerCapabilities::reads_within_reach (the grid searches, which read
+  /// layer g at search depth g from the robot); reset() keeps it; models that
+  /// ignore it build every cell.
+  static constexpr int reach_of(int layer) { return layer + 1; }
+  void set_reach(Cell origin) {
+    reach_on_ = true;
+    reach_ = origin;
+  }
+  void clear_reach() { reach_on_ = false; }
+  bool has_reach() const { return reach_on_; }
+  Cell reach_origin() const { return reach_; }
 
   // ---- Risk cost -----------------------------------------------------------
   /// How cost() turns p into a cost: none; log, lambda * -log(1 - p) with p
@@ -232,6 +265,8 @@ class RiskMap {
   std::vector<double> ex_, ey_;   // per-axis cell masses / series factors / corner CDFs of one component
   std::vector<double> edge_;      // the series' edge terms of one axis
   mutable std::uint64_t revision_ = 0;  // 0: not assigned since the last change
+  bool reach_on_ = false;
+  Cell reach_{0, 0};
 };
 
 /// First tick k >= 1 from which `cell` is free in every layer of `risk`

@@ -52,7 +52,7 @@ class RiskBounded final : public Planner {
   RiskBounded(double bound, Form form, double wait_cost = 1.0)
       : bound_(bound), form_(form), wait_cost_(wait_cost) {}
   PlannerCapabilities capabilities() const override {
-    return {.timed = true, .needs_timed = true, .waits = true};
+    return {.timed = true, .needs_timed = true, .waits = true, .reads_within_reach = true};
   }
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;

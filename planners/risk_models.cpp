@@ -40,12 +40,18 @@ void ArrivalTimeRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   // Layers 0..h, plus a static-only layer h+1 for "beyond the horizon is free".
   out.reset(grid, beyond_last_ ? h + 1 : h + 2, &f);
   out.set_gate(g_.gamma);
+  // With a reach (RiskMap::set_reach) a gate of tick k is needed within the
+  // radius of the last layer it goes into, and everywhere in the final layer.
+  const bool reach = out.has_reach();
+  const int final_layer = out.layers() - 1;
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
     // Tick k's gate goes into layer k, and with the swap guard into layer k + 1 too.
-    for (int k = 0; k <= h; ++k)
-      out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k,
-                     swap_guard_ && k + 1 <= h ? 2 : 1);
+    for (int k = 0; k <= h; ++k) {
+      const int count = swap_guard_ && k + 1 <= h ? 2 : 1, top = k + count - 1;
+      out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k, count,
+                     reach && top < final_layer ? RiskMap::reach_of(top) : -1);
+    }
   }
 }
 
@@ -58,9 +64,13 @@ void TimedRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) const {
   // "free": layer h + 1 keeps the static cells only.
   out.reset(grid, beyond_snapshot_ || beyond_free_ ? h + 2 : h + 1, &f);
   out.set_gate(g_.gamma);
+  const bool reach = out.has_reach();  // as in ArrivalTimeRisk::build
+  const int final_layer = out.layers() - 1;
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
-    for (int k = 0; k <= h; ++k) out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k);
+    for (int k = 0; k <= h; ++k)
+      out.block_gate(f.mean(k, i), f.cov(k, i), g_.gamma, g_.max_radius, k, 1,
+                     reach && k < final_layer ? RiskMap::reach_of(k) : -1);
     if (beyond_snapshot_) {
       const Cell c = cell_of(f.mean(0, i));
       if (grid.in_bounds(c)) out.block(grid.index(c), h + 1);
@@ -102,9 +112,21 @@ void ProbabilityRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   const int n = layers(h), final_layer = n - 1;
   out.reset(grid, n, &f);
   out.enable_probability();
+  // With a reach (RiskMap::set_reach), layer k is read within reach_of(k),
+  // and a beyond-the-horizon layer copied from it within its own: layer 0
+  // is copied to H + 1 by snapshot, layer H to H + 1 .. H + D by last and
+  // decay. The final layer holds no stamps and is read anywhere.
+  int radius[kMaxReachLayers];
+  const bool reach = out.has_reach() && h < kMaxReachLayers;
+  if (reach) {
+    for (int k = 0; k <= h; ++k) radius[k] = RiskMap::reach_of(k);
+    if (beyond_ == Beyond::snapshot) radius[0] = std::max(radius[0], RiskMap::reach_of(h + 1));
+    if (beyond_ == Beyond::last || beyond_ == Beyond::decay)
+      radius[h] = std::max(radius[h], RiskMap::reach_of(h + beyond_ticks_));
+  }
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
-    for (int k = 0; k <= h; ++k) out.stamp_obstacle(f, k, i, extent_, truncation_, k);
+    for (int k = 0; k <= h; ++k) out.stamp_obstacle(f, k, i, extent_, truncation_, k, reach ? radius[k] : -1);
   }
   // Beyond the horizon; the final layer stays static-only unless decay.
   const auto cells = static_cast<size_t>(grid.size());

@@ -51,7 +51,7 @@ class SpaceTimeAStar final : public Planner {
  public:
   explicit SpaceTimeAStar(double wait_cost = 1.0) : wait_cost_(wait_cost) {}
   PlannerCapabilities capabilities() const override {
-    return {.timed = true, .needs_timed = true, .waits = true};
+    return {.timed = true, .needs_timed = true, .waits = true, .reads_within_reach = true};
   }
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;

@@ -68,6 +68,9 @@ class TrialRun {
                        derive_seed(spec_.seed, cfg_.stream_key, utrial, "estimator"), sensor_->model(grid)});
     needs_truth_ = estimator_->capabilities().needs_truth;
     horizon_ = risk_->horizon();
+    // The layers need be exact only within the robot's reach when the planner
+    // reads nothing else (and no trace draws them whole).
+    within_reach_ = planner_->capabilities().reads_within_reach && trace_ == nullptr;
     executor_.emplace(*world_);
     robot_ = world_->start();
     goal_ = world_->goal();
@@ -82,6 +85,7 @@ class TrialRun {
     sense_and_estimate(tick);
     // 3. Risk.
     Stopwatch risk_clock;
+    if (within_reach_) risk_map_.set_reach(robot_);
     risk_->build(world_->grid(), forecast_, risk_map_);
     res_.risk_time_ms += risk_clock.elapsed_ms();
     // 4. Plan (not while warming up: the robot only observes).
@@ -183,6 +187,7 @@ class TrialRun {
   std::optional<worlds::World> world_;
   std::optional<Executor> executor_;
   bool needs_truth_ = false;
+  bool within_reach_ = false;
   int horizon_ = 0;
 
   std::vector<Measurement> z_;

@@ -29,6 +29,12 @@
 //     constraint's blocked share); BM_PlanRisk/H/planner: space-time A*,
 //     SIPP and risk_bounded on the risk_cost maps, and risk_bounded
 //     (bound 0.05) on them.
+//   Reach (RiskMap::set_reach, what a trial does for the grid searches):
+//     BM_StepUkfArrivalReach/H, BM_StepUkfChanceReach/H are the two UKF
+//     ticks with the layers built within the robot's reach at (1,1); the
+//     builds' last argument `reach` is 0 (whole layers), 1 (a robot at
+//     (1,1)) or 2 (a robot at the centre, (100,100): the most obstacles in
+//     reach).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -143,11 +149,13 @@ std::unique_ptr<estimators::Estimator> default_ukf() {
 // ---- whole steps ---------------------------------------------------------
 
 template <class Est, class Risk>
-void whole_step(benchmark::State& state, Est& est, const Risk& risk_model, int horizon) {
+void whole_step(benchmark::State& state, Est& est, const Risk& risk_model, int horizon,
+                bool reach = false) {
   Sim sim;
   warm_up(sim, est);
   Forecast forecast;
   RiskMap risk;
+  if (reach) risk.set_reach(kStart);  // the robot stays there (header)
   AStar astar;
   PlanResult plan;
   long long expansions = 0, found = 0;
@@ -174,6 +182,14 @@ void BM_StepUkfArrival(benchmark::State& state) {
 }
 BENCHMARK(BM_StepUkfArrival)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
 
+void BM_StepUkfArrivalReach(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  const auto ukf_ptr = default_ukf();
+  const ArrivalTimeRisk risk(Params(arrival_spec(h)));
+  whole_step(state, *ukf_ptr, risk, h, true);
+}
+BENCHMARK(BM_StepUkfArrivalReach)->Arg(5)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
+
 void BM_StepUkfChance(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
   const auto ukf_ptr = default_ukf();
@@ -181,6 +197,14 @@ void BM_StepUkfChance(benchmark::State& state) {
   whole_step(state, *ukf_ptr, risk, h);
 }
 BENCHMARK(BM_StepUkfChance)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
+
+void BM_StepUkfChanceReach(benchmark::State& state) {
+  const int h = static_cast<int>(state.range(0));
+  const auto ukf_ptr = default_ukf();
+  const ProbabilityRisk risk(Params(chance_spec(h)), ProbabilityRisk::Use::chance);
+  whole_step(state, *ukf_ptr, risk, h, true);
+}
+BENCHMARK(BM_StepUkfChanceReach)->Arg(5)->Arg(10)->Iterations(kSteps)->Unit(benchmark::kMillisecond);
 
 void BM_StepUkfRiskCost(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
@@ -273,10 +297,13 @@ std::vector<Forecast> record_forecasts(Sim& sim, Est& est, int horizon) {
 // Counters: the share of the statically free cells that the first forecast's
 // map blocks in layer 1 (blocked_1) and in the last forecast layer
 // (blocked_H; layer 0 for an untimed map).
+// `reach`: 0 whole layers, 1 a robot at kStart, 2 a robot at the centre.
 template <class Risk>
 void risk_build(benchmark::State& state, const std::vector<Forecast>& forecasts, const Grid& grid,
-                const Risk& model) {
+                const Risk& model, int reach = 0) {
   RiskMap risk;
+  if (reach == 1) risk.set_reach(kStart);
+  if (reach == 2) risk.set_reach({grid.width() / 2, grid.height() / 2});
   size_t k = 0;
   for (auto _ : state) {
     model.build(grid, forecasts[k], risk);
@@ -290,7 +317,7 @@ void risk_build(benchmark::State& state, const std::vector<Forecast>& forecasts,
   state.counters["blocked_H"] = risk.dynamic_blocked(last) / free_cells;
 }
 
-// Arguments: H, swap_guard (0/1; the step benchmarks use 1).
+// Arguments: H, swap_guard (0/1; the step benchmarks use 1), reach.
 void BM_ArrivalRiskBuild(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));
   Sim sim;
@@ -298,13 +325,16 @@ void BM_ArrivalRiskBuild(benchmark::State& state) {
   estimators::Estimator& ukf = *ukf_ptr;
   const auto forecasts = record_forecasts(sim, ukf, h);
   risk_build(state, forecasts, sim.grid(),
-             ArrivalTimeRisk(Params(arrival_spec(h, state.range(1) != 0))));
+             ArrivalTimeRisk(Params(arrival_spec(h, state.range(1) != 0))),
+             static_cast<int>(state.range(2)));
 }
 BENCHMARK(BM_ArrivalRiskBuild)
-    ->Args({5, 1})
-    ->Args({10, 1})
-    ->Args({5, 0})
-    ->Args({10, 0})
+    ->Args({5, 1, 0})
+    ->Args({10, 1, 0})
+    ->Args({5, 0, 0})
+    ->Args({10, 0, 0})
+    ->Args({5, 1, 1})
+    ->Args({5, 1, 2})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_ChanceRiskBuild(benchmark::State& state) {
@@ -312,9 +342,17 @@ void BM_ChanceRiskBuild(benchmark::State& state) {
   Sim sim;
   const auto ukf_ptr = default_ukf();
   const auto forecasts = record_forecasts(sim, *ukf_ptr, h);
-  risk_build(state, forecasts, sim.grid(), ProbabilityRisk(Params(chance_spec(h)), ProbabilityRisk::Use::chance));
+  risk_build(state, forecasts, sim.grid(), ProbabilityRisk(Params(chance_spec(h)), ProbabilityRisk::Use::chance),
+             static_cast<int>(state.range(1)));
 }
-BENCHMARK(BM_ChanceRiskBuild)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+// Arguments: H, reach.
+BENCHMARK(BM_ChanceRiskBuild)
+    ->Args({5, 0})
+    ->Args({10, 0})
+    ->Args({5, 1})
+    ->Args({5, 2})
+    ->Args({10, 2})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_RiskCostBuild(benchmark::State& state) {
   const int h = static_cast<int>(state.range(0));

@@ -11,6 +11,7 @@
 #include "cli.hpp"
 #include "core/random.hpp"
 #include "experiments/episode/calibration.hpp"
+#include "experiments/episode/episode.hpp"
 #include "experiments/episode/fallback.hpp"
 #include "experiments/spec/plugins.hpp"
 #include "experiments/spec/spec.hpp"
@@ -215,6 +216,59 @@ TEST(Episode, OracleNeverLivelocksAmongStillObstacles) {
       EXPECT_TRUE(r.success) << spec.methods[static_cast<size_t>(m)] << " trial " << t << ": " << r.failure
                              << " at tick " << r.ticks;
     }
+}
+
+// The layers built only within the robot's reach (the planners that read
+// nothing else, RiskMap::set_reach) change no trial: a traced trial, which
+// builds every layer whole, ends alike in every column but the timings, for
+// each planner that declares it, over the probability models and the gates,
+// Gaussian and mixture (IMM) forecasts and the beyond-the-horizon options.
+TEST(Episode, ReachLimitedLayersChangeNoTrial) {
+  const std::string text = R"({"seed": 4, "trials": 3,
+    "world": {"type": "random_grid", "width": 40, "height": 40, "static_obstacles": 300,
+              "dynamic_obstacles": {"count": 120}},
+    "sensor": {"noise_std": 0.3},
+    "methods": [
+      {"label": "chance A*", "estimator": "ukf", "risk": {"type": "chance", "horizon": 5}, "planner": "astar"},
+      {"label": "chance ST-A*", "estimator": "kf",
+       "risk": {"type": "chance", "horizon": 5, "beyond": "snapshot"}, "planner": "spacetime_astar"},
+      {"label": "chance SIPP", "estimator": "imm",
+       "risk": {"type": "chance", "horizon": 5, "beyond": "last", "beyond_ticks": 4}, "planner": "sipp"},
+      {"label": "cost SIPP", "estimator": "ukf",
+       "risk": {"type": "risk_cost", "horizon": 5, "beyond": "decay", "beyond_ticks": 3}, "planner": "sipp"},
+      {"label": "bounded", "estimator": "ukf", "risk": {"type": "chance", "horizon": 5, "epsilon": 1.0},
+       "planner": {"type": "risk_bounded", "bound": 0.05}},
+      {"label": "oracle SIPP", "estimator": "oracle", "risk": {"type": "chance", "horizon": 5}, "planner": "sipp"},
+      {"label": "UKF-A*", "estimator": "ukf", "risk": {"type": "arrival_time", "horizon": 5}, "planner": "astar"}]})";
+  const ExperimentSpec spec = load_text(text, builtin());
+  int collided = 0, succeeded = 0;
+  for (size_t m = 0; m < spec.methods.size(); ++m)
+    for (int t = 0; t < spec.trials; ++t) {
+      EpisodeTrace trace;
+      const TrialResult whole = run_trial(builtin(), spec, 0, t, static_cast<int>(m), &trace);
+      const TrialResult near = run_trial(builtin(), spec, 0, t, static_cast<int>(m));
+      const std::string at = spec.methods[m] + " trial " + std::to_string(t);
+      EXPECT_EQ(whole.success, near.success) << at;
+      EXPECT_EQ(whole.failure, near.failure) << at;
+      EXPECT_EQ(whole.ticks, near.ticks) << at;
+      EXPECT_EQ(whole.path_length, near.path_length) << at;
+      EXPECT_EQ(whole.plans, near.plans) << at;
+      EXPECT_EQ(whole.expansions_total, near.expansions_total) << at;
+      EXPECT_EQ(whole.collisions, near.collisions) << at;
+      EXPECT_EQ(whole.fallback_ticks, near.fallback_ticks) << at;
+      EXPECT_EQ(whole.risk_checks, near.risk_checks) << at;
+      EXPECT_EQ(whole.risk_check_hits, near.risk_check_hits) << at;
+      if (std::isnan(whole.risk_check_predicted)) {
+        EXPECT_TRUE(std::isnan(near.risk_check_predicted)) << at;
+      } else {
+        EXPECT_EQ(whole.risk_check_predicted, near.risk_check_predicted) << at;
+      }
+      EXPECT_EQ(whole.min_clearance, near.min_clearance) << at;
+      collided += whole.collisions > 0;
+      succeeded += whole.success;
+    }
+  EXPECT_GE(succeeded, 5);  // trials that reach the goal and trials that do not (10 of 21)
+  EXPECT_GT(collided + (static_cast<int>(spec.methods.size()) * spec.trials - succeeded), 3);
 }
 
 // Calibration on seeded data: when the forecast is exact (the truth at each

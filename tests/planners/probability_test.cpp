@@ -393,6 +393,76 @@ TEST(ProbabilityModels, BeyondTheHorizonNeverSeals) {
   EXPECT_GT(m.dynamic_blocked(2), 0);
 }
 
+// A map built within a robot's reach (RiskMap::set_reach) is, bit for bit,
+// the full map at every cell the robot can be in at each layer's tick
+// (Chebyshev distance <= k + 1 for layer k, everywhere for the final layer),
+// for every beyond-the-horizon option, on forecasts of Gaussians (diagonal,
+// correlated, points) and mixtures; and it does leave obstacles out.
+TEST(ProbabilityModels, ReachLimitedBuildIsExactWithinReach) {
+  Grid g(40, 30);
+  Rng rng = make_rng(77);
+  boost::random::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), u(rng) < 0.1);
+  const int H = 5, n = 80;
+  Forecast f;
+  f.reset(3, n, H, 3);
+  auto random_cov = [&](int k) {
+    const double sx = k == 0 && u(rng) < 0.2 ? 0.0 : 0.2 + 1.5 * u(rng), sy = sx == 0.0 ? 0.0 : 0.2 + 1.5 * u(rng);
+    const double rho = u(rng) < 0.5 ? 0.0 : 1.8 * u(rng) - 0.9;
+    return cov_of(sx, sy, rho);
+  };
+  for (int i = 0; i < n; ++i) {
+    const Vec2 start(40 * u(rng), 30 * u(rng)), v(2 * u(rng) - 1, 2 * u(rng) - 1);
+    const bool mixture = i % 4 == 0;
+    for (int k = 0; k <= H; ++k) {
+      f.mean(k, i) = start + k * v;
+      f.cov(k, i) = random_cov(k);
+      if (!mixture) continue;
+      f.set_components(k, i, 2);
+      f.set_component(k, i, 0, 0.4, f.mean(k, i), f.cov(k, i));
+      f.set_component(k, i, 1, 0.6, start - k * v, random_cov(k));
+      f.finish_mixture(k, i);
+    }
+    f.set_valid(i, i % 13 != 0);
+  }
+  long long compared = 0, differ_outside = 0;
+  for (const json& spec :
+       {json{{"type", "chance"}, {"horizon", H}, {"beyond", "free"}},
+        json{{"type", "chance"}, {"horizon", H}, {"beyond", "snapshot"}},
+        json{{"type", "chance"}, {"horizon", H}, {"beyond", "last"}, {"beyond_ticks", 4}},
+        json{{"type", "risk_cost"}, {"horizon", H}, {"beyond", "decay"}, {"beyond_ticks", 3}},
+        json{{"type", "chance"}, {"horizon", 2}, {"beyond", "last"}, {"beyond_ticks", 3}}}) {
+    const auto model = risk(spec);
+    RiskMap full, near;
+    model->build(g, f, full);
+    for (const Cell origin : {Cell{0, 0}, Cell{20, 15}, Cell{39, 7}, Cell{11, 29}}) {
+      near.set_reach(origin);
+      model->build(g, f, near);
+      ASSERT_TRUE(near.has_reach());
+      ASSERT_EQ(near.layers(), full.layers());
+      const int final_layer = full.layers() - 1;
+      for (int k = 0; k <= final_layer; ++k) {
+        const float* a = full.free_probability(k);
+        const float* b = near.free_probability(k);
+        for (int c = 0; c < g.size(); ++c) {
+          const Cell cell = g.cell(c);
+          const int d = std::max(std::abs(cell.x - origin.x), std::abs(cell.y - origin.y));
+          if (k < final_layer && d > RiskMap::reach_of(k)) {
+            differ_outside += a[c] != b[c];
+            continue;
+          }
+          ++compared;
+          ASSERT_EQ(a[c], b[c]) << spec << " origin " << origin.x << "," << origin.y << " layer " << k << " cell " << c;
+          ASSERT_EQ(full.blocked(c, k), near.blocked(c, k)) << spec << " layer " << k << " cell " << c;
+          ASSERT_EQ(full.cost(c, k), near.cost(c, k));
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 10000);
+  EXPECT_GT(differ_outside, 1000);  // the reach did leave obstacles out
+}
+
 TEST(ProbabilityModels, AnOracleForecastIsCertain) {
   Grid g(6, 6);
   RiskMap m;
