@@ -34,7 +34,10 @@ class Kf {
       Q_ = m_.Q(dt);
     }
     b.x = F_ * b.x;
-    b.P = F_ * b.P * F_.transpose() + Q_;
+    if constexpr (requires { M::kCvStep; })
+      b.P = cv_propagate(b.P, dt) + Q_;
+    else
+      b.P = F_ * b.P * F_.transpose() + Q_;
     return settle_predicted<N>(b.P);
   }
   Outcome update(Belief& b, const Vec2d& z) const {

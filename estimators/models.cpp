@@ -61,11 +61,13 @@ Mat4 CvBounceModel::jacobian(const Vec4& x, double dt) const {
 bool CvBounceModel::affine_over(const Vec4& m, const Mat4& P, double c, double dt) const {
   // A point's position after the step lies within c sqrt(e P e^T) of the
   // mean's, e = (1, 0, dt, 0) for x and (0, 1, 0, dt) for y.
+  // (mean -+ c sqrt(var) within [0, max], compared squared: no square root.)
   for (int k = 0; k < 2; ++k) {
-    const double mean = m(k) + dt * m(k + 2);
+    const double mean = m(k) + dt * m(k + 2), top = k == 0 ? max_x : max_y;
+    if (!(mean >= 0.0 && mean <= top)) return false;
     const double var = P(k, k) + 2.0 * dt * P(k, k + 2) + dt * dt * P(k + 2, k + 2);
-    const double spread = c * std::sqrt(std::max(var, 0.0));
-    if (!(mean - spread >= 0.0 && mean + spread <= (k == 0 ? max_x : max_y))) return false;
+    const double room = std::min(mean, top - mean);
+    if (!(c * c * std::max(var, 0.0) <= room * room)) return false;
   }
   return true;
 }

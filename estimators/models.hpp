@@ -64,10 +64,36 @@ void cv_bounce(Vec4& x, double dt, double max_x, double max_y);
 /// White-noise acceleration covariance for (px, py, vx, vy).
 Mat4 white_noise_acceleration(double q, double dt);
 
+/// F P F^T for the constant-velocity step F = [[I, dt I], [0, I]] of
+/// (px, py, vx, vy), in closed form on P's 2 x 2 blocks [[A, B], [B^T, C]]:
+///   [[A + dt (B + B^T) + dt^2 C, B + dt C], [(B + dt C)^T, C]]
+/// (some 30 flops against the 224 of two dense 4 x 4 products), taken from
+/// P's upper triangle, so the result is exactly symmetric. Equal to the
+/// product up to rounding. Filters use it where a model declares kCvStep
+/// (F is this step everywhere: cv, rw) or kCvStepWhereAffine (where
+/// affine_over holds: cv_bounce away from the walls).
+inline Mat4 cv_propagate(const Mat4& P, double dt) {
+  Mat4 out;
+  const double t2 = dt * dt;
+  // velocity block C unchanged; cross block B + dt C; position block.
+  const double c00 = P(2, 2), c01 = P(2, 3), c11 = P(3, 3);
+  const double b00 = P(0, 2) + dt * c00, b01 = P(0, 3) + dt * c01;
+  const double b10 = P(1, 2) + dt * c01, b11 = P(1, 3) + dt * c11;
+  const double a00 = P(0, 0) + 2.0 * dt * P(0, 2) + t2 * c00;
+  const double a11 = P(1, 1) + 2.0 * dt * P(1, 3) + t2 * c11;
+  const double a01 = P(0, 1) + dt * (P(0, 3) + P(1, 2)) + t2 * c01;
+  out << a00, a01, b00, b01,  //
+      a01, a11, b10, b11,     //
+      b00, b10, c00, c01,     //
+      b01, b11, c01, c11;
+  return out;
+}
+
 struct CvModel {
   static constexpr int kDim = 4;
   static constexpr bool kLinear = true;
   static constexpr const char* kName = "cv";
+  static constexpr bool kCvStep = true;  // F is cv_propagate's step
   double q = 0.01;
 
   void f(Vec4& x, double dt) const {
@@ -97,6 +123,7 @@ struct CvBounceModel {
   static constexpr int kDim = 4;
   static constexpr bool kLinear = false;
   static constexpr const char* kName = "cv_bounce";
+  static constexpr bool kCvStepWhereAffine = true;  // no wall met: F is cv_propagate's step
   double q = 0.01;
   double max_x = 0.0, max_y = 0.0;  // walls at 0 and max (cells: W-1, H-1)
 

@@ -18,7 +18,8 @@
 // (always for cv and rw, away from the walls for cv_bounce) the transform is
 // exactly F x, F P F^T + Q, and for a linear h the update is exactly the
 // Kalman one; both are taken in closed form (identical up to rounding,
-// several times cheaper).
+// several times cheaper; F P F^T by blocks for the constant-velocity step,
+// models.hpp cv_propagate).
 //
 // Parameters (typical values): alpha in (0, 1] (1: points at +/- sqrt(n)
 // sigma with non-negative weights; 1e-3 the classic small spread), beta = 2
@@ -65,9 +66,13 @@ class Ukf {
 
   Outcome predict_with(Belief& b, double dt, const MatN<N>& Q) const {
     if (s_.linear_shortcut && m_.affine_over(b.x, b.P, sp_.scale, dt)) {
-      const MatN<N> F = m_.jacobian(b.x, dt);
+      if constexpr (requires { M::kCvStep; } || requires { M::kCvStepWhereAffine; }) {
+        b.P = cv_propagate(b.P, dt) + Q;
+      } else {
+        const MatN<N> F = m_.jacobian(b.x, dt);
+        b.P = F * b.P * F.transpose() + Q;
+      }
       m_.f(b.x, dt);
-      b.P = F * b.P * F.transpose() + Q;
       return settle_predicted<N>(b.P);
     }
     Outcome o = Outcome::ok;
