@@ -12,21 +12,43 @@
 namespace foresight::planners {
 
 void RiskMap::reset(const Grid& grid, int layers, const Forecast* forecast) {
+  const int n = std::max(layers, 1);
+  const auto& s = grid.data();
+  // Over the same static cells with as many layers, only the changed boxes go back.
+  const bool same = !statics_.empty() && n == layers_ && grid.width() == width_ &&
+                    grid.size() == size_ && std::memcmp(statics_.data(), s.data(), s.size()) == 0;
   grid_ = &grid;
   forecast_ = forecast;
   revision_ = 0;
   gate_ = 0.0;
   size_ = grid.size();
-  layers_ = std::max(layers, 1);
+  width_ = grid.width();
+  layers_ = n;
   last_ = layers_ - 1;
   prob_on_ = false;
   cost_form_ = CostForm::none;
   lambda_ = 0.0;
-  data_.resize(static_cast<size_t>(layers_) * static_cast<size_t>(size_));
-  const auto& s = grid.data();
-  for (int l = 0; l < layers_; ++l)
-    std::memcpy(data_.data() + static_cast<size_t>(l) * static_cast<size_t>(size_), s.data(),
-                static_cast<size_t>(size_));
+  touch_ = nullptr;
+  const auto cells = static_cast<size_t>(size_), w = static_cast<size_t>(width_);
+  if (same) {
+    for (int l = 0; l < layers_; ++l) {
+      Box& b = dirty_[static_cast<size_t>(l)];
+      if (b.empty()) continue;
+      const auto len = static_cast<size_t>(b.x1 - b.x0 + 1);
+      for (int y = b.y0; y <= b.y1; ++y) {
+        const size_t at = static_cast<size_t>(y) * w + static_cast<size_t>(b.x0);
+        std::memcpy(data_.data() + static_cast<size_t>(l) * cells + at, s.data() + at, len);
+        if (free_ready_) std::fill_n(free_.data() + static_cast<size_t>(l) * cells + at, len, 1.0f);
+      }
+      b = Box{};
+    }
+    return;
+  }
+  data_.resize(static_cast<size_t>(layers_) * cells);
+  for (int l = 0; l < layers_; ++l) std::memcpy(data_.data() + static_cast<size_t>(l) * cells, s.data(), cells);
+  statics_.assign(s.begin(), s.end());
+  dirty_.assign(static_cast<size_t>(layers_), Box{});
+  free_ready_ = false;
 }
 
 void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int max_radius,
@@ -45,11 +67,19 @@ void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int ma
     };
     if (misses(mean.x(), cov(0, 0), reach_.x) || misses(mean.y(), cov(1, 1), reach_.y)) return;
   }
+  revision_ = 0;
+  const auto cells = static_cast<size_t>(size_);
   auto mark = [&](int index) {
-    for (int l = first; l < first + count; ++l) block(index, l);
+    for (int l = first; l < first + count; ++l) data_[static_cast<size_t>(l) * cells + static_cast<size_t>(index)] = 1;
+  };
+  auto touch = [&](int ax, int ay, int bx, int by) {
+    for (int l = first; l < first + count; ++l) dirty_[static_cast<size_t>(l)].add(ax, ay, bx, by);
   };
   const Cell c = cell_of(mean);
-  if (g.in_bounds(c)) mark(g.index(c));
+  if (g.in_bounds(c)) {
+    mark(g.index(c));
+    touch(c.x, c.y, c.x, c.y);
+  }
   const double det = cov(0, 0) * cov(1, 1) - cov(0, 1) * cov(1, 0);
   if (!(det > 0.0) || !std::isfinite(det)) return;
   const double rx = std::min<double>(std::sqrt(gamma * cov(0, 0)), max_radius);
@@ -58,6 +88,7 @@ void RiskMap::block_gate(const Vec2& mean, const Mat2& cov, double gamma, int ma
   const int x1 = std::min(g.width() - 1, static_cast<int>(std::floor(mean.x() + rx)));
   const int y0 = std::max(0, static_cast<int>(std::ceil(mean.y() - ry)));
   const int y1 = std::min(g.height() - 1, static_cast<int>(std::floor(mean.y() + ry)));
+  if (x0 <= x1 && y0 <= y1) touch(x0, y0, x1, y1);
   // Inverse of the 2x2 covariance. (A per-row solution of the quadratic with
   // memset runs measured slower on the paper's small gates.)
   const double ia = cov(1, 1) / det, ib = -cov(0, 1) / det, id = cov(0, 0) / det;
@@ -193,18 +224,30 @@ double rect_mass(const Vec2& m, const Mat2& c, double x0, double x1, double y0, 
 
 void RiskMap::enable_probability() {
   prob_on_ = true;
-  free_.resize(static_cast<size_t>(layers_) * static_cast<size_t>(size_));
-  float* f = free_.data();
-  for (size_t i = 0, n = free_.size(); i < n; ++i) f[i] = 1.0f;
+  const size_t need = static_cast<size_t>(layers_) * static_cast<size_t>(size_);
+  if (free_ready_ && free_.size() == need) return;  // 1 everywhere: reset restored the boxes
+  free_.resize(need);
+  std::fill(free_.begin(), free_.end(), 1.0f);
+  free_ready_ = true;
 }
 
 void RiskMap::copy_layer(int from, int to) {
   revision_ = 0;
-  const auto n = static_cast<size_t>(size_);
-  std::memcpy(data_.data() + static_cast<size_t>(to) * n, data_.data() + static_cast<size_t>(from) * n, n);
-  if (prob_on_)
-    std::memcpy(free_.data() + static_cast<size_t>(to) * n, free_.data() + static_cast<size_t>(from) * n,
-                n * sizeof(float));
+  // Outside both boxes both layers hold the static cells (and p = 0).
+  const Box src = dirty_[static_cast<size_t>(from)];
+  Box u = dirty_[static_cast<size_t>(to)];
+  if (!src.empty()) u.add(src.x0, src.y0, src.x1, src.y1);
+  if (u.empty()) return;
+  const auto n = static_cast<size_t>(size_), w = static_cast<size_t>(width_);
+  const auto len = static_cast<size_t>(u.x1 - u.x0 + 1);
+  for (int y = u.y0; y <= u.y1; ++y) {
+    const size_t at = static_cast<size_t>(y) * w + static_cast<size_t>(u.x0);
+    std::memcpy(data_.data() + static_cast<size_t>(to) * n + at, data_.data() + static_cast<size_t>(from) * n + at, len);
+    if (prob_on_)
+      std::memcpy(free_.data() + static_cast<size_t>(to) * n + at, free_.data() + static_cast<size_t>(from) * n + at,
+                  len * sizeof(float));
+  }
+  dirty_[static_cast<size_t>(to)] = src;
 }
 
 namespace {
@@ -367,13 +410,14 @@ inline double axis_product(const CdfTable& tb, double m, double sd, double e, in
 // the fast Phi being within 1.5e-8). Returns false (nothing done) when the
 // box exceeds kStackCells on an axis: the general path then.
 bool stamp_product(const CdfTable& tb, const Vec2& m, double sx, double sy, double e, double r,
-                   double t, double weight, int w, int h, float* layer) {
+                   double t, double weight, int w, int h, float* layer, int* box) {
   int x0, x1, y0, y1;
   axis_box(m.x(), sx, r, e, w, x0, x1);
   axis_box(m.y(), sy, r, e, h, y0, y1);
   if (x0 > x1 || y0 > y1) return true;
   const int nx = x1 - x0 + 1, ny = y1 - y0 + 1;
   if (nx > kStackCells || ny > kStackCells) return false;
+  box[0] = x0, box[1] = y0, box[2] = x1, box[3] = y1;  // the cells it may change (and the padding cell's row)
   // cx keeps a zero cell on either side (row padding below).
   double cxs[kStackCells + 2], cy[kStackCells];
   double* cx = cxs + 1;
@@ -453,13 +497,18 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
   const bool px = vx < kPointVariance, py = vy < kPointVariance;
   const double sx = px ? 0.0 : std::sqrt(vx), sy = py ? 0.0 : std::sqrt(vy);
   const CdfTable& tb = cdf_table();
+  int pb[4] = {0, 0, -1, -1};
   if (!into && !px && !py && std::abs(c(0, 1)) < kDiagonalRho * sx * sy &&
-      stamp_product(tb, m, sx, sy, e, r, t, weight, g.width(), g.height(), layer))
+      stamp_product(tb, m, sx, sy, e, r, t, weight, g.width(), g.height(), layer, pb)) {
+    if (touch_ && pb[2] >= pb[0]) touch_->add(std::max(pb[0] - 1, 0), pb[1], std::min(pb[2] + 1, w - 1), pb[3]);
     return;
+  }
   int x0, x1, y0, y1;
   axis_box(m.x(), sx, r, e, g.width(), x0, x1);
   axis_box(m.y(), sy, r, e, g.height(), y0, y1);
   if (x0 > x1 || y0 > y1) return;
+  // The cells it may change, with the padding cell on either side.
+  if (touch_ && !into) touch_->add(std::max(x0 - 1, 0), y0, std::min(x1 + 1, w - 1), y1);
   // The mixture box origin and width (stamp_obstacle sets them).
   const int bx = mix_x0_, by = mix_y0_, bw = mix_w_;
   auto put = [&](int x, int y, double v) {  // v: weighted mass
@@ -571,37 +620,20 @@ void RiskMap::stamp_box(const Vec2& m, const Mat2& c, double e, double r, double
 
 void RiskMap::stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, double truncation,
                              int layer, double weight) {
-  stamp_box(mean, cov, extent, truncation_sigmas(truncation), truncation, weight, free_probability(layer),
+  revision_ = 0;
+  touch_ = &dirty_[static_cast<size_t>(layer)];
+  stamp_box(mean, cov, extent, truncation_sigmas(truncation), truncation, weight, layer_free(layer),
             nullptr);
 }
-
-namespace {
-// False when the stamp box of N(m, var) on one axis (axis_box: the cells
-// that meet m +- (r sd + 1/2 + e)) surely misses the cells o - radius ..
-// o + radius: |m - o| - radius - 1/2 - e > r sd, tested without a square
-// root and with a margin of 1e-9 cells, so that no box that meets them is
-// ever left out.
-inline bool axis_meets(double m, double var, double r, double e, int o, int radius) {
-  const double d = std::abs(m - static_cast<double>(o)) - radius - 0.5 - e - 1e-9;
-  return !(d > 0.0 && d * d > r * r * std::max(var, 0.0));
-}
-}  // namespace
 
 void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation,
                              int layer, int radius) {
   const int n = f.components(k, i);
   const double r = truncation_sigmas(truncation);
-  if (reach_on_ && radius >= 0) {
-    bool meets = false;
-    for (int j = 0; j < std::max(n, 1) && !meets; ++j) {
-      const Vec2& m = n <= 1 ? f.mean(k, i) : f.mean(k, i, j);
-      const Mat2& c = n <= 1 ? f.cov(k, i) : f.cov(k, i, j);
-      meets = axis_meets(m.x(), c(0, 0), r, extent, reach_.x, radius) &&
-              axis_meets(m.y(), c(1, 1), r, extent, reach_.y, radius);
-    }
-    if (!meets) return;
-  }
-  float* dst = free_probability(layer);
+  if (!stamp_meets_reach(f, k, i, extent, r, radius)) return;
+  revision_ = 0;
+  touch_ = &dirty_[static_cast<size_t>(layer)];
+  float* dst = layer_free(layer);
   if (n <= 1) return stamp_box(f.mean(k, i), f.cov(k, i), extent, r, truncation, 1.0, dst, nullptr);
   // A mixture: p_i = sum_j w_j p_ij over the union of the components' boxes,
   // then (1 - p_i) into the layer.
@@ -618,6 +650,7 @@ void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, dou
     x0 = std::min(x0, a), x1 = std::max(x1, b), y0 = std::min(y0, u), y1 = std::max(y1, v);
   }
   if (x0 > x1 || y0 > y1) return;
+  touch_->add(x0, y0, x1, y1);
   mix_x0_ = x0, mix_y0_ = y0, mix_w_ = x1 - x0 + 1;
   mix_.assign(static_cast<size_t>(mix_w_) * static_cast<size_t>(y1 - y0 + 1), 0.0);
   for (int j = 0; j < n; ++j)
@@ -636,13 +669,21 @@ void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, dou
 void RiskMap::block_above(double epsilon, int first, int last) {
   if (!prob_on_) return;
   revision_ = 0;
-  const auto n = static_cast<size_t>(size_);
+  const auto n = static_cast<size_t>(size_), w = static_cast<size_t>(width_);
   const float limit = static_cast<float>(1.0 - epsilon);  // p > eps  <=>  free < 1 - eps
   const std::uint8_t* s = grid_->data().data();
   for (int l = std::max(first, 0); l <= std::min(last, last_); ++l) {
+    // Outside the box p = 0 (free = 1), which blocks nothing unless limit > 1.
+    Box& b = dirty_[static_cast<size_t>(l)];
+    if (limit > 1.0f) b.add(0, 0, grid_->width() - 1, grid_->height() - 1);
+    if (b.empty()) continue;
     std::uint8_t* d = data_.data() + static_cast<size_t>(l) * n;
     const float* f = free_.data() + static_cast<size_t>(l) * n;
-    for (size_t i = 0; i < n; ++i) d[i] = static_cast<std::uint8_t>(s[i] | (f[i] < limit));
+    for (int y = b.y0; y <= b.y1; ++y)
+      for (size_t i = static_cast<size_t>(y) * w + static_cast<size_t>(b.x0),
+                  e = static_cast<size_t>(y) * w + static_cast<size_t>(b.x1);
+           i <= e; ++i)
+        d[i] = static_cast<std::uint8_t>(s[i] | (f[i] < limit));
   }
 }
 

@@ -25,7 +25,10 @@
 // (tick t0 + k); static cells are blocked in every layer. Lookups clamp k to
 // the last layer, so an untimed map (one layer) answers the same at every
 // k. Layers are flat byte arrays, rebuilt in place each tick (no allocation
-// once sized).
+// once sized). Each layer keeps a box that holds every cell it changed since
+// the last reset (blocked or stamped); a reset over the same grid restores
+// only those boxes, and block_above and copy_layer work only inside them, so
+// a build costs what it stamps, not the grid's size.
 //
 // Gates: a predicted position N(m, C) covers the cells whose centres c
 // satisfy (c - m)^T C^-1 (c - m) <= gamma, with gamma = -2 ln(1 - p) the
@@ -143,6 +146,8 @@ class RiskMap {
   void block(int index, int layer) {
     revision_ = 0;
     data_[static_cast<size_t>(layer) * static_cast<size_t>(size_) + static_cast<size_t>(index)] = 1;
+    const int w = grid_->width();
+    dirty_[static_cast<size_t>(layer)].add(index % w, index / w, index % w, index / w);
   }
   /// Marks the cells inside the gate of N(mean, cov) in layers
   /// first .. first + count - 1 (the gate is evaluated once for all). With a
@@ -167,7 +172,9 @@ class RiskMap {
   }
   /// Layer k (clamped) of prod_i (1 - p_i), flat, grid().size() floats (1 = no obstacle).
   const float* free_probability(int k) const { return free_.data() + at(k, 0); }
+  /// Layer `layer` to write (the whole layer then counts as changed).
   float* free_probability(int layer) {
+    dirty_[static_cast<size_t>(layer)].add(0, 0, grid_->width() - 1, grid_->height() - 1);
     return free_.data() + static_cast<size_t>(layer) * static_cast<size_t>(size_);
   }
   /// Multiplies (1 - weight * mass) into layer `layer` over the cells of
@@ -207,6 +214,18 @@ class RiskMap {
     reach_ = origin;
   }
   void clear_reach() { reach_on_ = false; }
+  /// Whether obstacle i's stamp at forecast tick k (truncation radius `sigmas`
+  /// = truncation_sigmas(truncation)) may meet the square of Chebyshev radius
+  /// `radius` about the reach's origin; true without a reach. What
+  /// stamp_obstacle tests, inline for the models' loops.
+  bool stamp_meets_reach(const Forecast& f, int k, int i, double extent, double sigmas, int radius) const {
+    if (!reach_on_ || radius < 0) return true;
+    const int n = f.components(k, i);
+    if (n <= 1) return box_meets(f.mean(k, i), f.cov(k, i), extent, sigmas, radius);
+    for (int j = 0; j < n; ++j)
+      if (box_meets(f.mean(k, i, j), f.cov(k, i, j), extent, sigmas, radius)) return true;
+    return false;
+  }
   bool has_reach() const { return reach_on_; }
   Cell reach_origin() const { return reach_; }
 
@@ -248,6 +267,31 @@ class RiskMap {
   }
   void stamp_box(const Vec2& mean, const Mat2& cov, double extent, double sigmas, double truncation,
                  double weight, float* layer, double* into);
+  // False when the stamp box of N(m, c) (axis_box in risk.cpp: the cells
+  // that meet m +- (r sd + 1/2 + e) on each axis) surely misses the square
+  // of `radius` about the reach's origin: |m - o| - radius - 1/2 - e > r sd,
+  // tested without a square root and with a margin of 1e-9 cells, so that no
+  // box that meets it is ever left out.
+  bool box_meets(const Vec2& m, const Mat2& c, double e, double r, int radius) const {
+    const double dx = std::abs(m.x() - reach_.x) - radius - 0.5 - e - 1e-9;
+    const double dy = std::abs(m.y() - reach_.y) - radius - 0.5 - e - 1e-9;
+    return !((dx > 0.0 && dx * dx > r * r * std::max(c(0, 0), 0.0)) ||
+             (dy > 0.0 && dy * dy > r * r * std::max(c(1, 1), 0.0)));
+  }
+  /// Layer `layer` of free_ to write, its box left to the writer.
+  float* layer_free(int layer) { return free_.data() + static_cast<size_t>(layer) * static_cast<size_t>(size_); }
+  /// Cells [x0, x1] x [y0, y1] (empty when x1 < x0), grown to hold others.
+  struct Box {
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+    bool empty() const { return x1 < x0; }
+    void add(int ax, int ay, int bx, int by) {
+      if (empty()) {
+        *this = {ax, ay, bx, by};
+        return;
+      }
+      x0 = std::min(x0, ax), y0 = std::min(y0, ay), x1 = std::max(x1, bx), y1 = std::max(y1, by);
+    }
+  };
 
   const Grid* grid_ = nullptr;
   const Forecast* forecast_ = nullptr;
@@ -255,6 +299,13 @@ class RiskMap {
   int layers_ = 0;
   int last_ = 0;
   std::vector<std::uint8_t> data_;
+  // Per layer, a box holding every cell of data_ that may differ from the
+  // static cells and (free_ready_) of free_ that may differ from 1.
+  std::vector<Box> dirty_;
+  std::vector<std::uint8_t> statics_;  // the static cells the layers were reset from
+  int width_ = 0;
+  bool free_ready_ = false;  // free_ holds layers_ layers, 1 outside the boxes
+  Box* touch_ = nullptr;     // the box a stamp in progress grows
   double gate_ = 0.0;
   bool prob_on_ = false;
   CostForm cost_form_ = CostForm::none;

@@ -124,9 +124,12 @@ void ProbabilityRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
     if (beyond_ == Beyond::last || beyond_ == Beyond::decay)
       radius[h] = std::max(radius[h], RiskMap::reach_of(h + beyond_ticks_));
   }
+  const double sigmas = truncation_sigmas(truncation_);
   for (int i = 0; i < f.count(); ++i) {
     if (!f.valid(i)) continue;
-    for (int k = 0; k <= h; ++k) out.stamp_obstacle(f, k, i, extent_, truncation_, k, reach ? radius[k] : -1);
+    for (int k = 0; k <= h; ++k)
+      if (!reach || out.stamp_meets_reach(f, k, i, extent_, sigmas, radius[k]))
+        out.stamp_obstacle(f, k, i, extent_, truncation_, k);
   }
   // Beyond the horizon; the final layer stays static-only unless decay.
   const auto cells = static_cast<size_t>(grid.size());
