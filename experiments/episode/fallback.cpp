@@ -1,5 +1,6 @@
 #include "experiments/episode/fallback.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "planners/grid_moves.hpp"
@@ -18,6 +19,16 @@ double next_tick_risk(const planners::RiskMap& risk, int index) {
   return risk.blocked(index, 1) ? 1.0 : 0.0;
 }
 
+double move_risk(const planners::RiskMap& risk, int from, int to) {
+  if (risk.has_probability()) {
+    double r = risk.probability(to, 1);
+    if (to != from) r += std::min(risk.probability(to, 0), risk.probability(from, 1));
+    return r;
+  }
+  const bool hit = risk.blocked(to, 1) || (to != from && risk.blocked(from, 1) && risk.blocked(to, 0));
+  return hit ? 1.0 : 0.0;
+}
+
 namespace {
 bool adjacent_move(const Grid& g, Cell from, Cell to) {
   for (int m = 0; m < planners::moves::count(g); ++m)
@@ -29,12 +40,13 @@ bool adjacent_move(const Grid& g, Cell from, Cell to) {
 Cell least_risk(const planners::RiskMap& risk, Cell robot) {
   const Grid& g = risk.grid();
   Cell best = robot;
-  double lowest = next_tick_risk(risk, g.index(robot));
+  const int from = g.index(robot);
+  double lowest = move_risk(risk, from, from);
   for (int m = 0; m < planners::moves::count(g); ++m) {
     if (!planners::moves::geometric(g, robot.x, robot.y, m)) continue;
     const Cell c{robot.x + planners::moves::kDx[m], robot.y + planners::moves::kDy[m]};
     if (g.blocked(c)) continue;
-    const double r = next_tick_risk(risk, g.index(c));
+    const double r = move_risk(risk, from, g.index(c));
     if (r < lowest) {
       lowest = r;
       best = c;
@@ -48,10 +60,11 @@ Cell fallback_move(NoPathMove how, const planners::RiskMap& risk, Cell robot, st
   if (how == NoPathMove::stay) return robot;
   if (how == NoPathMove::retreat) {
     const Grid& g = risk.grid();
-    const double here = next_tick_risk(risk, g.index(robot));
+    const int from = g.index(robot);
+    const double here = move_risk(risk, from, from);
     for (size_t i = trail.size(); i-- > 0;) {
       const Cell c = trail[i];
-      if (!adjacent_move(g, robot, c) || risk.blocked(g.index(c), 1) || next_tick_risk(risk, g.index(c)) > here)
+      if (!adjacent_move(g, robot, c) || risk.blocked(g.index(c), 1) || move_risk(risk, from, g.index(c)) > here)
         continue;
       trail.resize(i);
       return c;

@@ -113,6 +113,42 @@ TEST(Fallback, LeastRiskStepsAside) {
   EXPECT_EQ(fallback_move(NoPathMove::least_risk, risk, {1, 0}, trail), (Cell{1, 0}));  // nowhere better
 }
 
+// The fallback counts the swap: an obstacle in the cell to the right now,
+// moving into the robot's cell, makes the move right a likely collision
+// (p 0.2 of the cell next, plus the swap's 0.9); the robot goes left, into
+// a cell of probability 0.3, rather than right (whose next-tick probability
+// alone, 0.2, the old rule took) or stay (0.9). Without probability layers
+// the planners' conflict rule decides.
+TEST(Fallback, LeastRiskCountsTheSwap) {
+  Grid grid(3, 1);
+  planners::RiskMap risk;
+  risk.reset(grid, 2);
+  risk.enable_probability();
+  auto set = [&](int x, int layer, double p) { risk.free_probability(layer)[grid.index(Cell{x, 0})] = static_cast<float>(1.0 - p); };
+  set(2, 0, 1.0);  // the obstacle, now on the right
+  set(1, 1, 0.9);  // next in the robot's cell
+  set(0, 1, 0.3);
+  set(2, 1, 0.2);  // and the right cell may be taken next too
+  std::vector<Cell> trail;
+  EXPECT_NEAR(move_risk(risk, grid.index(Cell{1, 0}), grid.index(Cell{2, 0})), 0.2 + 0.9, 1e-6);
+  EXPECT_NEAR(move_risk(risk, grid.index(Cell{1, 0}), grid.index(Cell{1, 0})), 0.9, 1e-6);
+  EXPECT_NEAR(move_risk(risk, grid.index(Cell{1, 0}), grid.index(Cell{0, 0})), 0.3, 1e-6);
+  EXPECT_EQ(fallback_move(NoPathMove::least_risk, risk, {1, 0}, trail), (Cell{0, 0}));
+  trail = {{2, 0}};  // the retreat refuses the swap too
+  EXPECT_EQ(fallback_move(NoPathMove::retreat, risk, {1, 0}, trail), (Cell{0, 0}));
+  planners::RiskMap gates;
+  gates.reset(grid, 2);
+  gates.block(grid.index(Cell{2, 0}), 0);
+  gates.block(grid.index(Cell{1, 0}), 1);
+  gates.block(grid.index(Cell{0, 0}), 1);
+  // Right is a swap, left is taken: nothing is free, and the wait comes first.
+  EXPECT_EQ(fallback_move(NoPathMove::least_risk, gates, {1, 0}, trail), (Cell{1, 0}));
+  gates.reset(grid, 2);
+  gates.block(grid.index(Cell{2, 0}), 0);
+  gates.block(grid.index(Cell{1, 0}), 1);
+  EXPECT_EQ(fallback_move(NoPathMove::least_risk, gates, {1, 0}, trail), (Cell{0, 0}));
+}
+
 // The calibration check against a scripted truth: a plan meets an obstacle
 // head-on (a swap), another waits for it to pass.
 TEST(Calibration, PlanCollidesByTheExecutorsRule) {
