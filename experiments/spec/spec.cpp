@@ -54,7 +54,7 @@ ParamSpecs episode_params() {
       param::number("time_limit_ms", 0.0, 0.0, 1e9, "planner wall-clock per call; 0 = none"),
       param::choice("on_no_path", "least_risk", {"stay", "least_risk", "retreat"},
                     "a tick without a plan: stay (the robot freezes: the paper's reading), least_risk "
-                    "(the wait or move least likely occupied at the next tick, never a static cell) or "
+                    "(the wait or move of least risk at the next tick, swaps counted, never a static cell) or "
                     "retreat (back along its trail to the latest cell predicted free, else least_risk)"),
       param::choice("on_collision", "fail", {"fail", "continue"},
                     "fail: a collision ends the trial; continue: collisions are counted (`collisions`) "
