@@ -124,6 +124,18 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
               return std::make_unique<ProbabilityRisk>(p, ProbabilityRisk::Use::cost);
             });
 
+  risks.add("chance_cost",
+            "both: cells with p > epsilon are blocked, and planners add lambda * -log(1 - p) (or "
+            "lambda * p) per tick in the cells left",
+            probability_params({param::number("epsilon", 0.05, 0.0, 1.0,
+                                              "largest occupancy probability of a cell entered"),
+                                param::number("lambda", 10.0, 0.0, 1e6, "cost of a certain collision, cells"),
+                                param::choice("form", "log", {"log", "linear"},
+                                              "-log(1 - p) (log P(no collision)) or p (expected collisions)")}),
+            [](const Params& p) {
+              return std::make_unique<ProbabilityRisk>(p, ProbabilityRisk::Use::chance_cost);
+            });
+
   policies.add("every_tick", "plan at every tick", {},
                [](const Params&) { return std::make_unique<EveryTick>(); });
   policies.add("on_conflict", "plan when the next cells of the plan are predicted blocked",

@@ -13,7 +13,8 @@
 // the next tick, on the robot's cell and its neighbours.
 // Registered risk models with probability layers (planners/risk_models.hpp):
 //   "chance"    block where p > epsilon (a per-cell chance constraint);
-//   "risk_cost" add lambda * -log(1 - p) (or lambda * p) per tick in a cell.
+//   "risk_cost" add lambda * -log(1 - p) (or lambda * p) per tick in a cell;
+//   "chance_cost" both.
 // Planners that read them: "astar" (the cost at the arrival depth),
 // "spacetime_astar" and "sipp" (the cost per tick, waits included: the
 // length + lambda * risk optimum), "risk_bounded" (the shortest path whose

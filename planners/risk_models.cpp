@@ -89,12 +89,12 @@ Beyond beyond_of(const std::string& s) {
 
 ProbabilityRisk::ProbabilityRisk(const Params& p, Use use)
     : use_(use), horizon_(int(p.integer("horizon"))),
-      epsilon_(use == Use::chance ? p.number("epsilon") : 1.0),
+      epsilon_(use != Use::cost ? p.number("epsilon") : 1.0),
       truncation_(p.number("truncation")), extent_(p.number("extent")),
-      form_(use == Use::cost ? (p.string("form") == "linear" ? RiskMap::CostForm::linear
-                                                             : RiskMap::CostForm::log)
-                             : RiskMap::CostForm::none),
-      lambda_(use == Use::cost ? p.number("lambda") : 0.0), beyond_(beyond_of(p.string("beyond"))),
+      form_(use != Use::chance ? (p.string("form") == "linear" ? RiskMap::CostForm::linear
+                                                               : RiskMap::CostForm::log)
+                               : RiskMap::CostForm::none),
+      lambda_(use != Use::chance ? p.number("lambda") : 0.0), beyond_(beyond_of(p.string("beyond"))),
       beyond_ticks_(int(p.integer("beyond_ticks"))) {}
 
 int ProbabilityRisk::layers(int h) const {
@@ -162,7 +162,7 @@ void ProbabilityRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   }
   // The chance constraint on every layer but the final one (which holds no
   // dynamic blocking: p = 0, or decay's prior).
-  if (use_ == Use::chance) out.block_above(epsilon_, 0, final_layer - 1);
+  if (use_ != Use::cost) out.block_above(epsilon_, 0, final_layer - 1);
   out.set_cost(form_, lambda_);
 }
 

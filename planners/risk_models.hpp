@@ -46,7 +46,11 @@
 //             vehicles", IEEE CDC 2009, whose A* adds an analytic
 //             collision-risk cost to the path length. Typ. lambda
 //             5-100 (cells of detour worth one certain collision).
-// Both: horizon H (typ. 5-20), truncation (mass a stamped cell may miss,
+// chance_cost: both at once: cells with p > epsilon are blocked and the
+//             cost is added in the others, so that among the paths the
+//             constraint allows a planner prefers the less likely occupied
+//             cells (typ. epsilon 0.05, lambda 5-100).
+// All three: horizon H (typ. 5-20), truncation (mass a stamped cell may miss,
 // typ. 1e-4), extent (obstacle half-width e, cells, default 0 = a point),
 // and what lies beyond the horizon (`beyond`, `beyond_ticks` D, typ. 5-20):
 //   free     : layer H + 1 holds the static cells only (p = 0);
@@ -147,7 +151,7 @@ enum class Beyond { free, snapshot, last, decay };
 class ProbabilityRisk final : public RiskModel {
  public:
   static constexpr int kMaxReachLayers = 256;
-  enum class Use { chance, cost };
+  enum class Use { chance, cost, chance_cost };
   ProbabilityRisk(const Params& p, Use use);
   int horizon() const override { return horizon_; }
   bool timed() const override { return true; }

@@ -347,6 +347,28 @@ TEST(ProbabilityModels, RiskCostReadsMinusLogOfTheFreeProbability) {
   EXPECT_NEAR(m.cost(c, 1), 10.0 * m.probability(c, 1), 1e-9);
 }
 
+// chance_cost blocks exactly what chance blocks and costs exactly what
+// risk_cost costs (with the same epsilon and lambda).
+TEST(ProbabilityModels, ChanceCostIsChanceAndRiskCostAtOnce) {
+  Grid g(20, 9);
+  RiskMap a, b, both;
+  const Forecast f = one_obstacle(4, Vec2(3, 4), Vec2(1, 0), 0.6);
+  risk(json{{"type", "chance"}, {"horizon", 4}, {"epsilon", 0.05}})->build(g, f, a);
+  risk(json{{"type", "risk_cost"}, {"horizon", 4}, {"lambda", 7.0}})->build(g, f, b);
+  risk(json{{"type", "chance_cost"}, {"horizon", 4}, {"epsilon", 0.05}, {"lambda", 7.0}})->build(g, f, both);
+  ASSERT_TRUE(both.has_cost());
+  int blocked = 0, costed = 0;
+  for (int k = 0; k < both.layers(); ++k)
+    for (int i = 0; i < g.size(); ++i) {
+      EXPECT_EQ(both.blocked(i, k), a.blocked(i, k));
+      EXPECT_EQ(both.cost(i, k), b.cost(i, k));
+      blocked += both.blocked(i, k);
+      costed += !both.blocked(i, k) && both.cost(i, k) > 0.0;
+    }
+  EXPECT_GT(blocked, 10);
+  EXPECT_GT(costed, 10);  // cells below epsilon that still cost something
+}
+
 TEST(ProbabilityModels, BeyondTheHorizonNeverSeals) {
   // A static obstacle wall forecast across a corridor: every option must leave
   // the final (clamped) layer free of dynamic blocking.
