@@ -143,6 +143,11 @@ TEST(OneWriter, MergeRefusesAShardStillBeingWritten) {
   const fs::path b = dir / "b", db = b / "results.db";
   const pid_t writer = slow_run(b, dir, "writer", "--shard 2/2");
   ASSERT_TRUE(wait_until([&] { return foresight::WriterLock::holder(db.string()).has_value(); }));
+  // The writer takes its lock before it writes the schema; a shard killed in
+  // between is no results database at all, which the merge below would
+  // rightly refuse. Wait for the schema (a loaded machine can take a while).
+  ASSERT_TRUE(wait_until(
+      [&] { return count(db, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'experiment'") == 1; }));
   const auto r = run_cli("merge " + q(dir / "m.db") + " " + q(db) + " --partial", dir);
   EXPECT_EQ(r.status, 2) << r.err;
   expect_one_line(r.err);
