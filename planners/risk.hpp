@@ -203,8 +203,8 @@ class RiskMap {
   /// layers copied from it, with their radius) every obstacle whose stamp
   /// lies wholly outside its square, and the gate models every gate, so a
   /// layer is exact within reach and holds a subset of the obstacles outside
-  /// it. For a robot on a 200 x 200 map with 2000 obstacles this stamps about
-  /// a hundred of the 12 000 stamps of H = 5 (docs/performance.md). The
+  /// it. On a 200 x 200 map with 2000 obstacles at H = 5 a chance build then
+  /// takes 0.7-0.8 M instructions instead of 16.4 M (docs/performance.md). The
   /// trial sets it for planners that declare
   /// PlannerCapabilities::reads_within_reach (the grid searches, which read
   /// layer g at search depth g from the robot); reset() keeps it; models that
