@@ -242,11 +242,23 @@ json summarize(const ExperimentSpec& spec, const std::vector<TrialResult>& resul
 }
 
 namespace {
-const json* find_group(const json& s, int config, const std::string& method) {
-  for (const auto& g : s["groups"])
-    if (g["config"]["index"].get<int>() == config && g["method"].get<std::string>() == method) return &g;
-  return nullptr;
-}
+// The summary's groups by (configuration index, method), built once per
+// table set: a scan of every group per lookup made the markdown quadratic
+// in configurations x methods (89 s for 10 000 configurations).
+class GroupIndex {
+ public:
+  explicit GroupIndex(const json& s) {
+    for (const auto& g : s["groups"])
+      at_.emplace(std::make_pair(g["config"]["index"].get<int>(), g["method"].get<std::string>()), &g);
+  }
+  const json* find(int config, const std::string& method) const {
+    const auto it = at_.find({config, method});
+    return it == at_.end() ? nullptr : it->second;
+  }
+
+ private:
+  std::map<std::pair<int, std::string>, const json*> at_;
+};
 
 double num(const json& g, const char* key) {
   const json& v = g[key];
@@ -306,10 +318,11 @@ std::string paper_cell(const json& v, const std::string& metric) {
 }  // namespace
 
 std::string calibration_markdown(const ExperimentSpec& spec, const json& s) {
+  const GroupIndex groups(s);
   std::string rows;
   for (const auto& cfg : spec.configs)
     for (const auto& m : spec.methods) {
-      const json* g = find_group(s, cfg.index, m);
+      const json* g = groups.find(cfg.index, m);
       if (!g || !g->contains("calibration")) continue;
       const json& c = (*g)["calibration"];
       if (!c["requested"].is_number() && !c["predicted_mean"].is_number()) continue;
@@ -334,6 +347,7 @@ std::string calibration_markdown(const ExperimentSpec& spec, const json& s) {
 }
 
 std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
+  const GroupIndex groups(s);
   std::string md = "# " + spec.name + "\n\n";
   md += "seed " + std::to_string(spec.seed) + ", " + std::to_string(spec.trials) +
         " trials per configuration, version " + version_string() + "\n\n";
@@ -359,7 +373,7 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
       const int ci = tab.configs[c];
       md += "| " + markdown_cell(spec.configs[static_cast<size_t>(ci)].label) + " |";
       for (const auto& m : spec.methods) {
-        const json* g = find_group(s, ci, m);
+        const json* g = groups.find(ci, m);
         md += " " + (g ? metric_cell(*g, tab.metric) : std::string("–")) + " |";
         if (tab.paper.contains(m)) md += " " + paper_cell(tab.paper[m][c], tab.metric) + " |";
         if (tick_column) md += " " + (g ? fixed(num(*g, "tick_time_ms_mean"), 3) : std::string("–")) + " |";
@@ -420,7 +434,7 @@ std::string summary_markdown(const ExperimentSpec& spec, const json& s) {
     md += "| method | trials | failure rate | failures | path length | planning time/call (mean) | planning time/call (median) | plans/trial | expansions/call | tracking RMSE | collisions/trial | tick ms: filter + forecast + risk + plan = whole | better in paired tests |\n";
     md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : spec.methods) {
-      const json* g = find_group(s, cfg.index, m);
+      const json* g = groups.find(cfg.index, m);
       if (!g) continue;
       std::string fails;
       for (auto it = (*g)["failures"].begin(); it != (*g)["failures"].end(); ++it)
