@@ -26,7 +26,9 @@
 
 /// The plugin interface's own version: bumped when Plugins or a plugin base
 /// class (Estimator, Planner, RiskModel, ...) changes incompatibly.
-#define FORESIGHT_PLUGIN_INTERFACE 2
+/// 3: PlannerCapabilities gained reads_within_reach, and RiskMap its reach
+/// and change boxes (a plugin built against 2 would return a shorter struct).
+#define FORESIGHT_PLUGIN_INTERFACE 3
 
 #define FORESIGHT_PLUGIN_STR2(x) #x
 #define FORESIGHT_PLUGIN_STR(x) FORESIGHT_PLUGIN_STR2(x)
