@@ -627,10 +627,9 @@ void RiskMap::stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, d
 }
 
 void RiskMap::stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation,
-                             int layer, int radius) {
+                             int layer) {
   const int n = f.components(k, i);
   const double r = truncation_sigmas(truncation);
-  if (!stamp_meets_reach(f, k, i, extent, r, radius)) return;
   revision_ = 0;
   touch_ = &dirty_[static_cast<size_t>(layer)];
   float* dst = layer_free(layer);

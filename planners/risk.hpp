@@ -183,12 +183,8 @@ class RiskMap {
   void stamp_gaussian(const Vec2& mean, const Mat2& cov, double extent, double truncation,
                       int layer, double weight = 1.0);
   /// Stamps obstacle i of forecast tick k, its mixture or its Gaussian, into
-  /// `layer`. With a reach set and `radius` >= 0, an obstacle whose stamp box
-  /// lies wholly outside the square of Chebyshev radius `radius` about the
-  /// reach's origin is left out (the cells inside get exactly what a full
-  /// stamp would give them, bit for bit).
-  void stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation, int layer,
-                      int radius = -1);
+  /// `layer` (whether it meets the reach is stamp_meets_reach's question).
+  void stamp_obstacle(const Forecast& f, int k, int i, double extent, double truncation, int layer);
   /// Blocked bytes of layers [first, last] = static | (p > epsilon).
   void block_above(double epsilon, int first, int last);
 
@@ -217,8 +213,9 @@ class RiskMap {
   void clear_reach() { reach_on_ = false; }
   /// Whether obstacle i's stamp at forecast tick k (truncation radius `sigmas`
   /// = truncation_sigmas(truncation)) may meet the square of Chebyshev radius
-  /// `radius` about the reach's origin; true without a reach. What
-  /// stamp_obstacle tests, inline for the models' loops.
+  /// `radius` about the reach's origin; true without a reach. A model skips
+  /// the stamps for which it is false (the cells inside the square get
+  /// exactly what a full build gives them, bit for bit).
   bool stamp_meets_reach(const Forecast& f, int k, int i, double extent, double sigmas, int radius) const {
     if (!reach_on_ || radius < 0) return true;
     const int n = f.components(k, i);

@@ -116,19 +116,21 @@ void ProbabilityRisk::build(const Grid& grid, const Forecast& f, RiskMap& out) c
   // and a beyond-the-horizon layer copied from it within its own: layer 0
   // is copied to H + 1 by snapshot, layer H to H + 1 .. H + D by last and
   // decay. The final layer holds no stamps and is read anywhere.
-  int radius[kMaxReachLayers];
-  const bool reach = out.has_reach() && h < kMaxReachLayers;
-  if (reach) {
-    for (int k = 0; k <= h; ++k) radius[k] = RiskMap::reach_of(k);
-    if (beyond_ == Beyond::snapshot) radius[0] = std::max(radius[0], RiskMap::reach_of(h + 1));
-    if (beyond_ == Beyond::last || beyond_ == Beyond::decay)
-      radius[h] = std::max(radius[h], RiskMap::reach_of(h + beyond_ticks_));
-  }
+  const bool reach = out.has_reach();
+  const bool keeps_last = beyond_ == Beyond::last || beyond_ == Beyond::decay;
+  auto radius = [&](int k) {
+    int r = RiskMap::reach_of(k);
+    if (k == 0 && beyond_ == Beyond::snapshot) r = std::max(r, RiskMap::reach_of(h + 1));
+    if (k == h && keeps_last) r = std::max(r, RiskMap::reach_of(h + beyond_ticks_));
+    return r;
+  };
+  // Layer by layer (each layer sees the obstacles in the same order as
+  // before, so its products are the same to the bit).
   const double sigmas = truncation_sigmas(truncation_);
-  for (int i = 0; i < f.count(); ++i) {
-    if (!f.valid(i)) continue;
-    for (int k = 0; k <= h; ++k)
-      if (!reach || out.stamp_meets_reach(f, k, i, extent_, sigmas, radius[k]))
+  for (int k = 0; k <= h; ++k) {
+    const int r = radius(k);
+    for (int i = 0; i < f.count(); ++i)
+      if (f.valid(i) && (!reach || out.stamp_meets_reach(f, k, i, extent_, sigmas, r)))
         out.stamp_obstacle(f, k, i, extent_, truncation_, k);
   }
   // Beyond the horizon; the final layer stays static-only unless decay.

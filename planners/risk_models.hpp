@@ -145,12 +145,11 @@ class TimedRisk final : public RiskModel {
 /// The beyond-the-horizon options of the probability models (header).
 enum class Beyond { free, snapshot, last, decay };
 
-/// chance and risk_cost (header). With a reach set on the map
-/// (RiskMap::set_reach) and H < kMaxReachLayers, each layer is stamped only
-/// within reach; the cells there are bit for bit those of a full build.
+/// chance, risk_cost and chance_cost (header). With a reach set on the map
+/// (RiskMap::set_reach), each layer is stamped only within reach; the cells
+/// there are bit for bit those of a full build.
 class ProbabilityRisk final : public RiskModel {
  public:
-  static constexpr int kMaxReachLayers = 256;
   enum class Use { chance, cost, chance_cost };
   ProbabilityRisk(const Params& p, Use use);
   int horizon() const override { return horizon_; }

@@ -14,11 +14,6 @@ NoPathMove no_path_move(const std::string& name) {
   throw std::invalid_argument("unknown on_no_path: " + name);
 }
 
-double next_tick_risk(const planners::RiskMap& risk, int index) {
-  if (risk.has_probability()) return risk.probability(index, 1);
-  return risk.blocked(index, 1) ? 1.0 : 0.0;
-}
-
 double move_risk(const planners::RiskMap& risk, int from, int to) {
   if (risk.has_probability()) {
     double r = risk.probability(to, 1);

@@ -39,8 +39,6 @@ enum class NoPathMove { stay, least_risk, retreat };
 /// "stay", "least_risk" or "retreat" (as the episode option is spelt); throws std::invalid_argument otherwise.
 NoPathMove no_path_move(const std::string& name);
 
-/// The occupancy of cell `index` at the next tick (see the header).
-double next_tick_risk(const planners::RiskMap& risk, int index);
 /// The risk the fallback gives the move from cell `from` to `to` (a wait when
 /// equal) over the next tick (see the header).
 double move_risk(const planners::RiskMap& risk, int from, int to);
