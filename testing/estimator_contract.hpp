@@ -369,7 +369,8 @@ TEST_P(EstimatorContract, RunsAsOneTrack) {
   boost::random::normal_distribution<double> n01(0.0, 1.0);
   for (int k = 1; k <= 20; ++k) {
     EXPECT_NE(t->predict(1.0), Outcome::rejected);
-    EXPECT_NE(t->update(p0 + k * v + kNoise * Vec2(n01(rng), n01(rng))), Outcome::rejected);
+    const double nx = n01(rng), ny = n01(rng);  // in this order on every compiler
+    EXPECT_NE(t->update(p0 + k * v + kNoise * Vec2(nx, ny)), Outcome::rejected);
   }
   EXPECT_EQ(t->update(Vec2(std::nan(""), 0.0)), Outcome::rejected);
   const TrackEstimate e = t->estimate();

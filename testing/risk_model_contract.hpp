@@ -60,7 +60,10 @@ class RiskModelContract : public ::testing::TestWithParam<RiskModelCase> {
     const int h = model_->horizon();
     f.reset(3, count, h);
     for (int i = 0; i < count; ++i) {
-      const Vec2 p(x(rng), y(rng)), vel(v(rng), v(rng));
+      // One draw per statement: a constructor's arguments are evaluated in
+      // an unspecified order, so Vec2(x(rng), y(rng)) differs between compilers.
+      const double px = x(rng), py = y(rng), vx = v(rng), vy = v(rng);
+      const Vec2 p(px, py), vel(vx, vy);
       const double r = rho(rng);
       for (int k = 0; k <= h; ++k) {
         const double s = 0.09 + 0.05 * k;

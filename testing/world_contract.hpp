@@ -148,7 +148,11 @@ class SensorContract : public ::testing::TestWithParam<SensorCase> {
     Rng rng(8);
     std::vector<worlds::Obstacle> obs;
     boost::random::uniform_01<double> u;
-    for (int i = 0; i < 12; ++i) obs.push_back({Vec2(1 + 28 * u(rng), 1 + 18 * u(rng)), Vec2::Zero(), i != 3});
+    for (int i = 0; i < 12; ++i) {
+      const double x = 1 + 28 * u(rng);  // x before y, whatever the compiler
+      const double y = 1 + 18 * u(rng);
+      obs.push_back({Vec2(x, y), Vec2::Zero(), i != 3});
+    }
     world_ = std::make_unique<worlds::World>(Grid(30, 20), Cell{0, 0}, Cell{29, 19}, nullptr, obs);
   }
   std::unique_ptr<worlds::Sensor> sensor_;
