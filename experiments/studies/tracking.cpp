@@ -45,7 +45,8 @@ ParamSpecs study_params() {
 ParamSpecs scenario_params() {
   return {
       param::string("label", "", "scenario name in tables"),
-      param::choice("motion", "cv", {"cv", "bounce", "ct"}, "truth motion"),
+      param::choice("motion", "cv", {"cv", "bounce", "ct", "switch"},
+                    "truth motion (switch: a manoeuvring target, cv / turn / stop)"),
       param::number("q", 0.01, 0.0, 1e6, "cv: white-noise acceleration spectral density"),
       param::number("v0", 1.0, 0.0, 1e6, "cv: initial velocity std per axis"),
       param::number("start_x", 0.0, -1e9, 1e9, "cv, ct: start position x"),
@@ -53,9 +54,11 @@ ParamSpecs scenario_params() {
       param::integer("width", 100, 2, 1e6, "bounce: grid width, cells"),
       param::integer("height", 100, 2, 1e6, "bounce: grid height, cells"),
       param::number("speed_min", 0.2, 0.0, 1e6, "bounce: speed range, cells per step"),
-      param::number("speed_max", 1.0, 0.0, 1e6, "bounce: speed range; ct: the speed"),
+      param::number("speed_max", 1.0, 0.0, 1e6, "bounce: speed range; ct, switch: the speed"),
       param::number("turn_min", 0.05, 0.0, 10.0, "ct: turn-rate range, rad per step"),
       param::number("turn_max", 0.2, 0.0, 10.0, "ct: turn-rate range, rad per step"),
+      param::number("switch_p", 0.05, 0.0, 1.0,
+                    "switch: probability per step of leaving the current mode for one of the other two"),
       param::choice("measurement", "position", {"position", "range_bearing"}, "measurement model"),
       param::number("r", 0.3, 1e-9, 1e6, "position: noise std per axis"),
       param::number("range_std", 0.1, 1e-9, 1e6, "range_bearing: range noise std"),
@@ -72,13 +75,27 @@ ParamSpecs scenario_params() {
 // Model keys a scenario may give every filter.
 const std::vector<std::string> kFilterKeys = {"motion", "q", "q_turn", "v0", "w0"};
 
-struct Truth {
-  std::vector<estimators::Vec4> x;  // (p, v) per step
-  std::vector<Vec2> z;
-};
+// Draws one after another: the operands of an expression and a
+// constructor's arguments are evaluated in an unspecified order (GCC takes
+// Vec4(n(rng), n(rng), ...) right to left, clang left to right), which would
+// give another compiler other numbers from the same seed.
+template <int N>
+estimators::VecN<N> normals(boost::random::normal_distribution<double>& n01, Rng& rng) {
+  estimators::VecN<N> v;
+  for (int k = 0; k < N; ++k) v(k) = n01(rng);
+  return v;
+}
 
-// Tuning runs draw from streams salted "tune ...": never the test runs' streams.
-Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, bool tuning) {
+// A magnitude in [lo, hi] with a random sign: the magnitude is drawn first.
+double signed_uniform(double lo, double hi, boost::random::uniform_01<double>& u01, Rng& rng) {
+  const double magnitude = lo + (hi - lo) * u01(rng);
+  return u01(rng) < 0.5 ? -magnitude : magnitude;
+}
+
+}  // namespace
+
+TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bool tuning) {
+  const json& s = spec.scenarios.at(size_t(scenario)).truth;
   Rng rng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(scenario),
                                  static_cast<std::uint64_t>(run), tuning ? "tune truth" : "truth"));
   Rng zrng = make_rng(derive_seed(spec.seed, static_cast<std::uint64_t>(scenario),
@@ -88,7 +105,7 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, b
   const std::string motion = s.at("motion");
   const double dt = s.at("dt");
   const int T = spec.steps;
-  Truth t;
+  TrackingTruth t;
   estimators::Vec4 x(s.at("start_x").get<double>(), s.at("start_y").get<double>(), 0.0, 0.0);
   double omega = 0.0;
   double max_x = 0, max_y = 0;
@@ -101,15 +118,24 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, b
     x(0) = u01(rng) * max_x;
     x(1) = u01(rng) * max_y;
     const double lo = s.at("speed_min"), hi = s.at("speed_max");
-    const double speed = (lo + (hi - lo) * u01(rng)) * (u01(rng) < 0.5 ? -1.0 : 1.0);
+    const double speed = signed_uniform(lo, hi, u01, rng);
     (u01(rng) < 0.5 ? x(2) : x(3)) = speed;
-  } else {  // ct
+  } else {  // ct, switch: full speed, a uniform heading
     const double heading = 2.0 * M_PI * u01(rng), speed = s.at("speed_max");
     x(2) = speed * std::cos(heading);
     x(3) = speed * std::sin(heading);
-    const double lo = s.at("turn_min"), hi = s.at("turn_max");
-    omega = (lo + (hi - lo) * u01(rng)) * (u01(rng) < 0.5 ? -1.0 : 1.0);
   }
+  const double turn_lo = s.at("turn_min"), turn_hi = s.at("turn_max");
+  const auto draw_turn = [&] { return signed_uniform(turn_lo, turn_hi, u01, rng); };
+  if (motion == "ct") omega = draw_turn();
+  // switch: mode 0 straight (cv, with q), 1 turning (ct at a new rate), 2
+  // stopped (v = 0, still). It starts straight; each step it leaves its mode
+  // with probability switch_p for one of the other two, uniformly; a turn
+  // draws its rate and sign anew; leaving a stop resumes full speed on the
+  // heading the stop began with.
+  int mode = 0;
+  Vec2 resume = x.tail<2>();
+  const double switch_p = s.at("switch_p");
   const double q = s.at("q");
   const estimators::Mat4 L =
       q > 0.0 ? estimators::Mat4(
@@ -124,18 +150,37 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, b
     if (k > 0) {
       if (motion == "cv") {
         estimators::CvModel{0.0}.f(x, dt);
-        x += L * estimators::Vec4(n01(rng), n01(rng), n01(rng), n01(rng));
+        x += L * normals<4>(n01, rng);
       } else if (motion == "bounce") {
         double vx = x(2) * dt, vy = x(3) * dt;  // reflect_step moves by v per call
         worlds::reflect_step(x(0), vx, max_x);
         worlds::reflect_step(x(1), vy, max_y);
         x(2) = vx / dt;
         x(3) = vy / dt;
-      } else {
+      } else if (motion == "ct") {
         estimators::VecN<5> y;
         y << x, omega;
         ct.f(y, dt);
         x = y.head<4>();
+      } else {  // switch
+        if (u01(rng) < switch_p) {
+          const int next = (mode + 1 + (u01(rng) < 0.5 ? 0 : 1)) % 3;
+          if (next == 2) resume = x.tail<2>();
+          if (mode == 2) x.tail<2>() = resume;
+          if (next == 1) omega = draw_turn();
+          mode = next;
+        }
+        if (mode == 0) {
+          estimators::CvModel{0.0}.f(x, dt);
+          x += L * normals<4>(n01, rng);
+        } else if (mode == 1) {
+          estimators::VecN<5> y;
+          y << x, omega;
+          ct.f(y, dt);
+          x = y.head<4>();
+        } else {
+          x.tail<2>().setZero();
+        }
       }
     }
     t.x.push_back(x);
@@ -145,11 +190,13 @@ Truth simulate(const TrackingSpec& spec, const json& s, int scenario, int run, b
       z(1) = estimators::wrap_angle(z(1) + sb * n01(zrng));
       t.z.push_back(z);
     } else {
-      t.z.push_back(x.head<2>() + r * Vec2(n01(zrng), n01(zrng)));
+      t.z.push_back(x.head<2>() + r * normals<2>(n01, zrng));
     }
   }
   return t;
 }
+
+namespace {
 
 estimators::TrackSetup context(const TrackingSpec& spec, const json& s, int scenario, int run,
                                bool tuning = false) {
@@ -330,7 +377,7 @@ TrackingRun run_with(const TrackingSpec& spec, int scenario, int filter, const j
   out.scenario = scenario;
   out.filter = filter;
   out.run = run;
-  const Truth truth = simulate(spec, sc.truth, scenario, run, tuning);
+  const TrackingTruth truth = simulate_truth(spec, scenario, run, tuning);
   const double dt = sc.truth["dt"];
   const estimators::TrackSetup ctx = context(spec, sc.truth, scenario, run, tuning);
   const int T = spec.steps;

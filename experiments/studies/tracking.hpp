@@ -14,6 +14,11 @@
 //           grid (worlds::reflect_step), no process noise
 //   ct      a coordinated turn: speed speed_max, turn rate uniform in
 //           [turn_min, turn_max] rad per step with a random sign, heading uniform
+//   switch  a manoeuvring target (what an IMM is for): straight (cv with q),
+//           turning (as ct) or stopped; it starts straight and leaves its
+//           mode with probability switch_p per step for one of the other two,
+//           uniformly; a turn draws its rate anew, leaving a stop resumes
+//           speed_max on the heading the stop began with
 // Measurements: position (std r) or range_bearing from (sensor_x, sensor_y).
 // Per run, after `burn_in` steps: position RMSE; k-step prediction RMSE for
 // k = 1, 5, 10 (predictions every `predict_every` steps); NEES of (p, v) and
@@ -31,6 +36,7 @@
 #include <vector>
 
 #include "core/params.hpp"
+#include "estimators/models.hpp"
 #include "experiments/spec/plugins.hpp"
 #include "experiments/run/run.hpp"
 #include "experiments/rows.hpp"
@@ -77,6 +83,15 @@ bool is_tracking(const json& doc);
 /// Parses and resolves a tracking study (trials overridable). Throws InputError.
 TrackingSpec load_tracking(const std::string& file, const json& doc, int trials,
                            const Plugins& plugins);
+
+/// One run's truth (the motions above): the state (p, v) at steps 0 .. steps
+/// and its measurements, from the streams salted "truth" and "measurement"
+/// ("tune truth", "tune measurement" when tuning).
+struct TrackingTruth {
+  std::vector<estimators::Vec4> x;
+  std::vector<Vec2> z;
+};
+TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bool tuning = false);
 
 /// Runs one filter on one run of one scenario.
 TrackingRun run_tracking(const TrackingSpec& spec, int scenario, int filter, int run);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.hpp"
+#include "experiments/studies/tracking.hpp"
 
 using namespace foresight::testing;
 using json = nlohmann::json;
@@ -93,6 +94,78 @@ TEST(TrackingStudy, BadFilesExitTwo) {
     EXPECT_NE(r.err.find(expected), std::string::npos) << set << "\n" << r.err;
     EXPECT_FALSE(fs::exists(dir / "o" / "results.db")) << set;
   }
+}
+
+// The manoeuvring truth ("motion": "switch"): full speed or still, a turn
+// only while turning, and the share of stopped steps that its Markov chain
+// implies: starting straight, P(stopped at step t) = (1 - (1 - 3p/2)^t) / 3,
+// 0.2922 on average over steps 1..100 at p = 0.05 (over 4000 runs the
+// share's standard deviation is about 0.0033: the bound is 4.5 of them).
+TEST(TrackingStudy, SwitchingTruthStopsTurnsAndGoesStraight) {
+  foresight::experiments::Plugins plugins;
+  foresight::experiments::register_builtin(plugins);
+  json doc = json::parse(slurp(source("tests/data/tracking_small.json")));
+  doc["steps"] = 100;
+  doc["scenarios"] = json::array({json{{"label", "switch"}, {"motion", "switch"}, {"q", 0.0},
+                                       {"speed_max", 1.0}, {"switch_p", 0.05},
+                                       {"filter", {{"motion", "cv"}}}},
+                                  json{{"label", "never"}, {"motion", "switch"}, {"q", 0.0},
+                                       {"switch_p", 0.0}, {"filter", {{"motion", "cv"}}}}});
+  const auto spec = foresight::experiments::load_tracking("switch.json", doc, 4000, plugins);
+  int stopped = 0, steps = 0, turning = 0, straight = 0;
+  for (int run = 0; run < 4000; ++run) {
+    const auto t = foresight::experiments::simulate_truth(spec, 0, run);
+    ASSERT_EQ(t.x.size(), 101u);
+    EXPECT_NEAR(t.x[0].tail<2>().norm(), 1.0, 1e-12);  // starts at full speed
+    for (size_t k = 1; k < t.x.size(); ++k) {
+      const double speed = t.x[k].tail<2>().norm();
+      ASSERT_TRUE(speed < 1e-12 || std::abs(speed - 1.0) < 1e-9) << run << " " << k << " " << speed;
+      ++steps;
+      if (speed < 1e-12) {
+        ++stopped;
+        EXPECT_EQ(t.x[k].head<2>(), t.x[k - 1].head<2>());  // still
+        continue;
+      }
+      if (t.x[k - 1].tail<2>().norm() < 1e-12) continue;  // just resumed
+      const double turn = std::abs(std::atan2(t.x[k - 1](2) * t.x[k](3) - t.x[k - 1](3) * t.x[k](2),
+                                              t.x[k - 1].tail<2>().dot(t.x[k].tail<2>())));
+      if (turn < 1e-12)
+        ++straight;
+      else {
+        ++turning;
+        EXPECT_GE(turn, 0.05 - 1e-9);  // the turn_min .. turn_max of tracking_small's defaults
+        EXPECT_LE(turn, 0.2 + 1e-9);
+      }
+    }
+  }
+  const double share = double(stopped) / steps;
+  EXPECT_NEAR(share, 0.2922, 0.015) << stopped << " of " << steps;
+  EXPECT_GT(turning, steps / 5);
+  EXPECT_GT(straight, steps / 5);
+  // switch_p 0: a straight line at constant speed, as cv without noise.
+  const auto t = foresight::experiments::simulate_truth(spec, 1, 0);
+  for (size_t k = 1; k < t.x.size(); ++k)
+    EXPECT_NEAR((t.x[k].head<2>() - t.x[0].head<2>() - double(k) * t.x[0].tail<2>()).norm(), 0.0, 1e-9);
+}
+
+// The same seed gives the same truth with every compiler: draws are taken one
+// per statement (GCC evaluates a constructor's arguments right to left,
+// clang left to right). The values were printed by the GCC build; the clang
+// tree of tests/sanitize.sh runs this test too.
+TEST(TrackingStudy, TruthIsTheSameOnEveryCompiler) {
+  foresight::experiments::Plugins plugins;
+  foresight::experiments::register_builtin(plugins);
+  const json doc = json::parse(slurp(source("tests/data/tracking_small.json")));
+  const auto spec = foresight::experiments::load_tracking("small.json", doc, 6, plugins);
+  const auto t = foresight::experiments::simulate_truth(spec, 0, 0);
+  const auto& x = t.x[3];
+  const auto& z = t.z[3];
+  EXPECT_DOUBLE_EQ(x(0), 1.7144458397456697);
+  EXPECT_DOUBLE_EQ(x(1), 2.6822132828606167);
+  EXPECT_DOUBLE_EQ(x(2), 0.53477167941934778);
+  EXPECT_DOUBLE_EQ(x(3), 0.97674496236617714);
+  EXPECT_DOUBLE_EQ(z(0), 1.6572952237372613);
+  EXPECT_DOUBLE_EQ(z(1), 2.0540237887558526);
 }
 
 // Two walkers on straight lines at constant speed: the constant-velocity
