@@ -75,6 +75,52 @@ TEST(Kf, TwoStepsWorkedByHand) {
   EXPECT_NEAR(e.P(1, 1), 2.0 / 3, 1e-14);
 }
 
+// ---- kf with a diffuse start: the smoother-initialised filter -----------
+
+// With q = 0 and a velocity prior far wider than the data (v0 = 1e3, its largest value), the
+// Kalman filter's estimate after n measurements is the least-squares line
+// through them (the fixed-interval estimate with a diffuse prior, which a
+// smoother over the first points would hand the filter as its start:
+// J. Durbin & S. J. Koopman, "Time Series Analysis by State Space Methods",
+// 2012, §5.2). The default v0 (1 cell or m per time unit) shrinks the
+// velocity towards 0 instead. Eight points at dt 0.4, as the pedestrian windows.
+TEST(Kf, DiffuseStartIsTheLeastSquaresLine) {
+  const double dt = 0.4;
+  const Vec2 z[8] = {{0.00, 0.00}, {0.61, -0.13}, {1.02, -0.35}, {1.49, -0.41},
+                     {2.13, -0.70}, {2.55, -0.77}, {3.18, -0.93}, {3.59, -1.15}};
+  // The line p(t) = a + b t fitted to (t_i, z_i), t_i = 0.4 i, by the normal equations.
+  double st = 0, stt = 0;
+  Vec2 sz = Vec2::Zero(), stz = Vec2::Zero();
+  for (int i = 0; i < 8; ++i) {
+    const double t = dt * i;
+    st += t;
+    stt += t * t;
+    sz += z[i];
+    stz += t * z[i];
+  }
+  const Vec2 b = (8 * stz - st * sz) / (8 * stt - st * st);
+  const Vec2 a = (sz - b * st) / 8;
+  const Vec2 p_end = a + b * (dt * 7);
+  auto run = [&](double v0) {
+    auto kf = filter(json{{"type", "kf"}, {"q", 0.0}, {"r", 0.1}, {"v0", v0}});
+    kf->start(z[0]);
+    for (int i = 1; i < 8; ++i) {
+      EXPECT_EQ(kf->predict(dt), Outcome::ok);
+      EXPECT_EQ(kf->update(z[i]), Outcome::ok);
+    }
+    return Vec4(kf->estimate().x.head<4>());
+  };
+  const Vec4 diffuse = run(1e3);
+  EXPECT_NEAR((diffuse.head<2>() - p_end).norm(), 0.0, 1e-7);
+  EXPECT_NEAR((diffuse.tail<2>() - b).norm(), 0.0, 1e-7);
+  const Vec4 shrunk = run(1.0);
+  // The narrow prior pulls v towards 0, but over 8 points at r = 0.1 only by
+  // about 0.002: why the diffuse start changes little on the pedestrians.
+  EXPECT_GT((shrunk.tail<2>() - b).norm(), 1e-3);
+  EXPECT_LT((shrunk.tail<2>() - b).norm(), 1e-2);
+  EXPECT_LT(shrunk.tail<2>().norm(), b.norm());
+}
+
 // ---- ekf, ukf, aukf without adaptation = kf on linear models -------------
 
 struct LinearCase {
