@@ -455,7 +455,10 @@ std::string pedestrians_markdown(const PedestrianSpec& spec, const json& summary
       const json& t = summary["tests"][s * (nf - 1) + (f - 1)];
       const double p = t["p_holm"].is_number() ? t["p_holm"].get<double>() : std::nan("");
       char b[64];
-      std::snprintf(b, sizeof b, "%+.3f, p %.1e", num(t, "median_diff"), p);
+      if (p < 1e-300)  // the normal approximation's tail underflowed: print a bound, not 0
+        std::snprintf(b, sizeof b, "%+.3f, p < 1e-300", num(t, "median_diff"));
+      else
+        std::snprintf(b, sizeof b, "%+.3f, p %.1e", num(t, "median_diff"), p);
       md += std::string(" ") + b + " |";
     }
     md += "\n";
