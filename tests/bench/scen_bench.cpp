@@ -1,4 +1,4 @@
-// `foresight scen` throughput on the shared 512 x 512 MovingAI maps
+// `foresight scen` throughput on the MovingAI benchmark maps of data/movingai
 // (docs/performance.md, "MovingAI scenarios").
 //
 // BM_ScenAStar/0 : bg512/AR0011SR.map.scen, 1280 queries (old format)
@@ -11,8 +11,9 @@
 // One iteration runs every query of the file with A* through the registry,
 // 8-connected, no corner cutting, one planner instance (search memory
 // reused), as `foresight scen` does; the files are read once, outside the
-// timing. The data is $FORESIGHT_DATA/movingai, else ../shared/data/movingai
-// next to the source tree; the benchmark is skipped with an error when absent.
+// timing. The data is $FORESIGHT_DATA/movingai when set, else the
+// repository's data/movingai (whose subfolders hold the three maps); the
+// benchmark is skipped with an error when a file is absent.
 //
 // Counters: queries_per_s and expansions_per_s (rates over CPU time),
 // expansions (per pass), mismatches (against the files' optimal lengths).
@@ -32,7 +33,7 @@ using namespace foresight;
 
 std::filesystem::path movingai() {
   if (const char* d = std::getenv("FORESIGHT_DATA")) return std::filesystem::path(d) / "movingai";
-  return std::filesystem::path(FORESIGHT_SOURCE_DIR).parent_path() / "shared" / "data" / "movingai";
+  return std::filesystem::path(FORESIGHT_SOURCE_DIR) / "data" / "movingai";
 }
 
 const char* const kFiles[] = {"bg512/AR0011SR.map.scen", "room/8room_000.map.scen",
@@ -43,7 +44,7 @@ const char* const kPlanners[] = {"astar", "jps", "jps_plus"};
 void run_scen(benchmark::State& state, int file, const char* planner_name) {
   const std::string scen = (movingai() / kFiles[file]).string();
   if (!std::filesystem::exists(scen)) {
-    state.SkipWithError(("shared data not found: " + scen).c_str());
+    state.SkipWithError(("scenario file not found: " + scen).c_str());
     return;
   }
   const worlds::Scenario sc = worlds::read_scenario(scen);
@@ -89,7 +90,7 @@ BENCHMARK(BM_ScenPlanner)
 void BM_JpsPlusPrepare(benchmark::State& state) {
   const std::string scen = (movingai() / kFiles[state.range(0)]).string();
   if (!std::filesystem::exists(scen)) {
-    state.SkipWithError(("shared data not found: " + scen).c_str());
+    state.SkipWithError(("scenario file not found: " + scen).c_str());
     return;
   }
   const worlds::Scenario sc = worlds::read_scenario(scen);

@@ -103,16 +103,16 @@ TEST(Scen, ArenaCopyInTheRepository) {
 
 // ---------------------------------------------------------------- agreement
 
-// The shared MovingAI set: $FORESIGHT_DATA/movingai, else ../shared/data/movingai
-// next to the source tree (docs/maps.md, data location rule).
+// A full MovingAI set, when $FORESIGHT_DATA names a copy (its movingai/
+// folder; docs/maps.md, data location rule); empty otherwise.
 fs::path shared_movingai() {
   if (const char* d = std::getenv("FORESIGHT_DATA")) return fs::path(d) / "movingai";
-  return fs::path(FORESIGHT_SOURCE_DIR).parent_path() / "shared" / "data" / "movingai";
+  return {};
 }
 
-// At most this many queries per file from the shared set (every k-th query
-// from the first, so every bucket of lengths is sampled); the in-repo files
-// run in full.
+// At most this many queries per file from the shared set and the in-repo
+// benchmark maps (data/movingai/*/: every k-th query from the first, so
+// every bucket of lengths is sampled); the other in-repo files run in full.
 constexpr size_t kSharedQueries = 100;
 
 struct AgreementCase {
@@ -135,9 +135,14 @@ std::vector<AgreementCase> agreement_cases() {
       {source("tests/data/maps/tiny.map.scen"), 1},
       {source("data/movingai/arena.map.scen"), 1},
       {source("data/movingai/room-32-32-4-even-1.scen"), 1}};
+  for (const char* bench : {"data/movingai/bg512/AR0011SR.map.scen", "data/movingai/room/8room_000.map.scen",
+                            "data/movingai/street/Berlin_1_256.map.scen"}) {
+    const size_t n = worlds::read_scenario(source(bench)).queries.size();
+    files.push_back({source(bench), (n + kSharedQueries - 1) / kSharedQueries});
+  }
   std::vector<std::string> shared;
   std::error_code ec;
-  if (fs::is_directory(shared_movingai(), ec))
+  if (!shared_movingai().empty() && fs::is_directory(shared_movingai(), ec))
     for (const auto& e : fs::recursive_directory_iterator(shared_movingai(), ec))
       if (e.path().extension() == ".scen") shared.push_back(e.path().string());
   std::sort(shared.begin(), shared.end());
@@ -150,7 +155,7 @@ std::vector<AgreementCase> agreement_cases() {
     const json pj = planner_spec(plugins(), info->name, {});
     if (plugins().planners.make(pj)->capabilities().continuous) continue;
     for (const auto& [f, every] : files) {
-      const bool is_shared = f.rfind(shared_movingai().string(), 0) == 0;
+      const bool is_shared = !shared_movingai().empty() && f.rfind(shared_movingai().string(), 0) == 0;
       out.push_back({info->name, f, every,
                      ident(info->name + "_" + (is_shared ? "shared_" : "repo_") +
                            fs::path(f).parent_path().filename().string() + "_" +
@@ -166,8 +171,8 @@ class ScenAgreement : public ::testing::TestWithParam<AgreementCase> {};
 TEST_P(ScenAgreement, OptimalLengthsOnStaticMaps) {
   const AgreementCase& c = GetParam();
   if (c.scen.empty())
-    GTEST_SKIP() << "shared MovingAI data not found at " << shared_movingai()
-                 << " (set FORESIGHT_DATA); the in-repository files still ran";
+    GTEST_SKIP() << "no full MovingAI set (set FORESIGHT_DATA to a folder holding movingai/); "
+                    "the in-repository files still ran";
   const json pj = planner_spec(plugins(), c.planner, {});
   const ScenReport r = run_scenario(plugins(), c.scen, pj, {}, c.every);
   const size_t total = worlds::read_scenario(c.scen).queries.size();

@@ -1,6 +1,7 @@
 // JPS and JPS+ against A* (agreement between implementations): equal status
 // and cost on every query of the MovingAI scenario files the repository
-// ships, on a sample of the shared set when present, and on seeded random
+// ships (about 100 queries each of the three benchmark maps, or of a full set
+// named by FORESIGHT_DATA), and on seeded random
 // maps; valid paths (adjacent moves, no corner cut, free cells, the cost of
 // their moves); layer 0's dynamic cells as walls; tables renewed when the
 // layer changes.
@@ -89,9 +90,12 @@ Agreement agree_on_scenario(const std::string& scen, size_t every) {
 
 fs::path source(const std::string& rel) { return fs::path(FORESIGHT_SOURCE_DIR) / rel; }
 
-fs::path shared_movingai() {
+// The MovingAI folder to sample: $FORESIGHT_DATA/movingai when set (a full
+// set), else the repository's data/movingai, whose subfolders hold the three
+// benchmark maps of docs/performance.md.
+fs::path sampled_movingai() {
   if (const char* d = std::getenv("FORESIGHT_DATA")) return fs::path(d) / "movingai";
-  return fs::path(FORESIGHT_SOURCE_DIR).parent_path() / "shared" / "data" / "movingai";
+  return source("data/movingai");
 }
 
 TEST(JpsAgreement, EveryQueryOfTheShippedScenarios) {
@@ -105,24 +109,27 @@ TEST(JpsAgreement, EveryQueryOfTheShippedScenarios) {
   EXPECT_GE(files, 2);
 }
 
-// About 100 queries per shared file; FORESIGHT_JPS_ALL=1 runs every query
-// (a local measurement: docs/performance.md gives the counts).
-TEST(JpsAgreement, SharedScenariosSampled) {
+// About 100 queries per file of the benchmark maps (every .scen below
+// sampled_movingai()); FORESIGHT_JPS_ALL=1 runs every query (a local
+// measurement: docs/performance.md gives the counts).
+TEST(JpsAgreement, SampledScenarios) {
   std::error_code ec;
-  if (!fs::is_directory(shared_movingai(), ec))
-    GTEST_SKIP() << "shared MovingAI data not found at " << shared_movingai();
+  if (!fs::is_directory(sampled_movingai(), ec)) GTEST_FAIL() << "not a folder: " << sampled_movingai();
   const bool all = std::getenv("FORESIGHT_JPS_ALL") != nullptr;
   long long queries = 0, found = 0;
-  for (const auto& e : fs::recursive_directory_iterator(shared_movingai(), ec)) {
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(sampled_movingai(), ec)) {
     if (e.path().extension() != ".scen") continue;
     const size_t n = worlds::read_scenario(e.path().string()).queries.size();
     const Agreement a = agree_on_scenario(e.path().string(), all ? 1 : (n + 99) / 100);
     EXPECT_GT(a.found, 0) << e.path();
+    ++files;
     queries += a.queries;
     found += a.found;
   }
-  std::printf("shared scenarios: %lld queries, %lld with a path, compared (JPS, JPS+, A*)\n",
-              queries, found);
+  EXPECT_GE(files, 5);  // the in-repository ones: 2 at the top, 3 benchmark maps
+  std::printf("sampled scenarios: %d files, %lld queries, %lld with a path, compared (JPS, JPS+, A*)\n",
+              files, queries, found);
 }
 
 TEST(JpsAgreement, SeededRandomMaps) {
