@@ -3,7 +3,7 @@
 #   build-perf/tests/bench/foresight_bench --benchmark_filter=... --benchmark_repetitions=3
 find_package(benchmark REQUIRED)
 
-add_executable(foresight_bench astar_bench.cpp planning_step_bench.cpp grid_planners_bench.cpp scen_bench.cpp
+add_executable(foresight_bench astar_bench.cpp planning_step_bench.cpp grid_planners_bench.cpp scen_bench.cpp pool_bench.cpp
                ompl_bench.cpp filter_bench.cpp summary_bench.cpp)
 target_link_libraries(foresight_bench PRIVATE foresight::experiments benchmark::benchmark_main
                       foresight_warnings)
