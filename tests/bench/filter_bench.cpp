@@ -121,7 +121,7 @@ void BM_Pf(benchmark::State& state) {
   s.particles = static_cast<int>(state.range(0));
   run(state, Pf<CvModel, PositionMeasurement>({0.01}, {0.3}, s), data().position);
 }
-BENCHMARK(BM_Pf)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Pf)->Arg(100)->Arg(500)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
 void BM_PfForecast(benchmark::State& state) {
   static experiments::Plugins plugins;
