@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <climits>
 #include <cstdlib>
+#include <utility>
 
 namespace foresight::planners {
 
@@ -310,12 +311,14 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
           ++k;
           continue;
         }
+        // Diagonally first, then straight: a straight or diagonal jump, or
+        // (JPS+) a straight jump point generated from a diagonal one.
         const int p = corners_[c + 1];
-        const int px = p % w, py = p / w, dx = sign(x - px), dy = sign(y - py);
-        for (int cx = px + dx, cy = py + dy;; cx += dx, cy += dy) {
+        for (int cx = p % w, cy = p / w; cx != x || cy != y;) {
+          cx += sign(x - cx);
+          cy += sign(y - cy);
           out.path[k] = {{cx, cy}, req.t0 + static_cast<int>(k)};
           ++k;
-          if (cx == x && cy == y) break;
         }
       }
       out.cost = cur.g;
@@ -327,7 +330,40 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     cur.stamp |= 1;
     ++expansions;
     const int x = e.index % w, y = e.index / w;
+    // JPS+ with intercardinal pruning (Harabor & Grastien 2014, §5; Warthog's
+    // jps2+): a diagonal jump point is not put on the open list; the
+    // straight jump points (and the goal) found from it are generated at
+    // once, as successors of this node at their octile distance (the path
+    // to them runs diagonally first, then straight), and the diagonal scan
+    // goes on from it. A goal in the quadrant ends the scan at its target
+    // jump point, which is pushed as before.
+    auto scan_diagonal = [&](int dx, int dy) {
+      int cx = x, cy = y, k = 0;  // k diagonal steps from (x, y)
+      for (;;) {
+        const int d = dist_[(static_cast<size_t>(cy) * static_cast<size_t>(w) + static_cast<size_t>(cx)) * 8 +
+                            static_cast<size_t>(code(dx, dy))];
+        if ((gx - cx) * dx > 0 && (gy - cy) * dy > 0) {
+          const int m = std::min(std::abs(gx - cx), std::abs(gy - cy));
+          if (m <= std::abs(d)) {
+            push(e.index + (k + m) * (dy * w + dx), cx + m * dx, cy + m * dy, e.g + kSqrt2 * (k + m), e.index,
+                 static_cast<std::uint32_t>(code(dx, dy)));
+            return;
+          }
+        }
+        if (d <= 0) return;
+        k += d;
+        cx += d * dx;
+        cy += d * dy;
+        for (const auto& [sx, sy] : {std::pair{dx, 0}, std::pair{0, dy}}) {
+          const int steps = successor(cx, cy, sx, sy);
+          if (steps == 0) continue;
+          const int tx = cx + steps * sx, ty = cy + steps * sy;
+          push(ty * w + tx, tx, ty, e.g + kSqrt2 * k + steps, e.index, static_cast<std::uint32_t>(code(sx, sy)));
+        }
+      }
+    };
     auto go = [&](int dx, int dy) {
+      if (plus_ && dx != 0 && dy != 0) return scan_diagonal(dx, dy);
       const int steps = successor(x, y, dx, dy);
       if (steps == 0) return;
       push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy,
