@@ -362,8 +362,30 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
         }
       }
     };
+    // The same pruning with online jumps: jump_diagonal stops where a
+    // straight jump finds a jump point or the goal.
+    auto scan_diagonal_online = [&](int dx, int dy) {
+      int cx = x, cy = y, k = 0;
+      for (;;) {
+        const int d = jump_diagonal(cx, cy, dx, dy, gx, gy);
+        if (d == 0) return;
+        k += d;
+        cx += d * dx;
+        cy += d * dy;
+        if (cx == gx && cy == gy) {
+          push(goal, cx, cy, e.g + kSqrt2 * k, e.index, static_cast<std::uint32_t>(code(dx, dy)));
+          return;
+        }
+        for (const auto& [sx, sy] : {std::pair{dx, 0}, std::pair{0, dy}}) {
+          const int steps = jump_straight(cx, cy, sx, sy, gx, gy);
+          if (steps == 0) continue;
+          const int tx = cx + steps * sx, ty = cy + steps * sy;
+          push(ty * w + tx, tx, ty, e.g + kSqrt2 * k + steps, e.index, static_cast<std::uint32_t>(code(sx, sy)));
+        }
+      }
+    };
     auto go = [&](int dx, int dy) {
-      if (plus_ && dx != 0 && dy != 0) return scan_diagonal(dx, dy);
+      if (dx != 0 && dy != 0) return plus_ ? scan_diagonal(dx, dy) : scan_diagonal_online(dx, dy);
       const int steps = successor(x, y, dx, dy);
       if (steps == 0) return;
       push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy,
