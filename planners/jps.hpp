@@ -45,11 +45,17 @@
 // or by the first solve() on a new layer 0 (revision of the RiskMap), so a
 // map that changes every tick pays for them every tick.
 //
+// Intercardinal pruning (ibid. §5, Warthog's jps2 and jps2+), in both: a
+// diagonal jump point is not put on the open list; the straight jump points
+// (and the goal) found from it are generated at once, as successors of the
+// node being expanded at their octile distance (their path runs diagonally
+// first, then straight), and the diagonal scan goes on from it.
+//
 // Search: A* over jump points, octile heuristic, a binary heap ordered by
 // (f, larger g, index), lazy deletion; per-cell g, parent and a generation
 // stamp (16 bytes per cell), reused between calls. The path lists every
-// cell between jump points, tick t0 + k at step k. Expansions count jump
-// points taken from the open list.
+// cell between jump points (diagonally first, then straight), tick t0 + k
+// at step k. Expansions count jump points taken from the open list.
 #pragma once
 
 #include <cstdint>
