@@ -131,8 +131,8 @@ TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bo
   // switch: mode 0 straight (cv, with q), 1 turning (ct at a new rate), 2
   // stopped (v = 0, still). It starts straight; each step it leaves its mode
   // with probability switch_p for one of the other two, uniformly; a turn
-  // draws its rate and sign anew; leaving a stop resumes full speed on the
-  // heading the stop began with.
+  // draws its rate and sign anew; leaving a stop resumes the velocity it had
+  // when it stopped (full speed when q = 0).
   int mode = 0;
   Vec2 resume = x.tail<2>();
   const double switch_p = s.at("switch_p");

@@ -18,7 +18,7 @@
 //           turning (as ct) or stopped; it starts straight and leaves its
 //           mode with probability switch_p per step for one of the other two,
 //           uniformly; a turn draws its rate anew, leaving a stop resumes
-//           speed_max on the heading the stop began with
+//           the velocity it had when it stopped (speed_max when q = 0)
 // Measurements: position (std r) or range_bearing from (sensor_x, sensor_y).
 // Per run, after `burn_in` steps: position RMSE; k-step prediction RMSE for
 // k = 1, 5, 10 (predictions every `predict_every` steps); NEES of (p, v) and
