@@ -18,6 +18,7 @@ void DStarLite::clear() {
   grid_ = nullptr;
   g_.clear();
   rhs_.clear();
+  touched_.clear();
   heap_.clear();
   pos_.clear();
   static_.clear();
@@ -160,9 +161,22 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   const auto n = static_cast<size_t>(cells_);
   static_.assign(grid.data().begin(), grid.data().end());
   map_.assign(layer0, layer0 + n);
-  g_.assign(n, kInf);
-  rhs_.assign(n, kInf);
-  pos_.assign(n, -1);
+  if (g_.size() == n && !touched_all_) {
+    // Only the cells whose rhs was made finite since the last restart differ
+    // from the initial state (g follows rhs, and a cell is queued only when
+    // g != rhs): reset those, not the whole grid.
+    for (const int c : touched_) {
+      const auto i = static_cast<size_t>(c);
+      g_[i] = rhs_[i] = kInf;
+      pos_[i] = -1;
+    }
+  } else {
+    g_.assign(n, kInf);
+    rhs_.assign(n, kInf);
+    pos_.assign(n, -1);
+  }
+  touched_.clear();
+  touched_all_ = false;
   heap_.clear();
   if (seen_.size() != n) {
     seen_.assign(n, 0);
@@ -172,6 +186,7 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   goal_ = grid.index(goal);
   km_ = 0.0;
   rhs_[static_cast<size_t>(goal_)] = 0.0;
+  touched_.push_back(goal_);
   heap_insert(goal_, key_of(goal_));
   active_ = true;
   fresh_ = true;
@@ -240,6 +255,7 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
       const int s = u - offset_[m];
       const auto si = static_cast<size_t>(s);
       if (s == goal_ || g_[si] != kInf || !(c < rhs_[si])) continue;
+      if (rhs_[si] == kInf) touched_.push_back(s);
       rhs_[si] = c;
       (h(s) < hu ? level_ : next_level_).push_back(s);
       ++generated;
@@ -271,12 +287,13 @@ void DStarLite::apply_changes(const std::uint8_t* layer0) {
         const int u = v - offset_[m];
         if (u == goal_) continue;
         auto& r = rhs_[static_cast<size_t>(u)];
-        const double len = moves::length(m);
+        const double len = moves::length(m), was = r;
         if (!now_blocked) {  // c_old = inf > c_new
           r = std::min(r, len + g_[i]);
         } else if (r == len + g_[i]) {  // rhs(u) came through v
           r = best_successor(u, nullptr);
         }
+        if (was == kInf && r < kInf) touched_.push_back(u);
         update_vertex(u);
       }
     }
@@ -311,7 +328,10 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
         if (s == goal_) continue;
         auto& r = rhs_[static_cast<size_t>(s)];
         const double c = moves::length(m) + g_[ui];
-        if (c < r) r = c;
+        if (c < r) {
+          if (r == kInf) touched_.push_back(s);
+          r = c;
+        }
         const bool queued = pos_[static_cast<size_t>(s)] >= 0;
         update_vertex(s);
         generated += !queued && pos_[static_cast<size_t>(s)] >= 0;
@@ -326,6 +346,7 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
           const int s = u - offset_[m];
           if (s == goal_) continue;
           auto& r = rhs_[static_cast<size_t>(s)];
+          // r was finite (g_old is), so s is listed in touched_ already.
           if (r == moves::length(m) + g_old) r = best_successor(s, nullptr);
           update_vertex(s);
         }
@@ -416,10 +437,26 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
   long long& expansions = out.stats.expansions;
   long long& generated = out.stats.generated;
   for (int attempt = 0; attempt < 2; ++attempt) {
-    if (fresh_ && dirs_ == 4 && !fresh_compute(limit, expansions, generated, clock))
-      return finish(PlanStatus::limit_reached);
+    // A fresh search that settled the start leaves its g exact along the
+    // path, and the queue holding every inconsistent cell: Fig. 4's loop
+    // would only go on to expand the open cells whose keys tie with the
+    // start's at a smaller k2 (many, with Manhattan ties). That work is left
+    // to the next call's repair, which takes the queue as it is (as after a
+    // limit), and is never done when the next call restarts.
+    if (touched_.size() > static_cast<size_t>(cells_)) {
+      // Repairs without a restart listed cells again and again: the next
+      // restart resets the whole grid instead (and the list stays short).
+      touched_.clear();
+      touched_all_ = true;
+    }
+    bool settled = false;
+    if (fresh_ && dirs_ == 4) {
+      if (!fresh_compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
+      const auto si = static_cast<size_t>(start_);
+      settled = rhs_[si] < kInf && g_[si] == rhs_[si];
+    }
     fresh_ = false;
-    if (!compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
+    if (!settled && !compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
     if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
     if (extract(req, out)) return finish(PlanStatus::found);
     restart(grid, layer0, req.start, req.goal);  // extraction failed: search afresh once

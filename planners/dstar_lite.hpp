@@ -42,8 +42,12 @@
 // or 2 per move; deeper entries first within a level); the cells it leaves
 // open (finite rhs, infinite g) then form D* Lite's queue with their keys,
 // so the invariants of Fig. 4 hold as after the heap-based search and the
-// next call repairs from there. 8-connected searches use the heap.
-// Parameter: restart_fraction in [0, 1] (default 0.02, measured on
+// next call repairs from there. Once it has settled the start, the call
+// ends there: Fig. 4's loop would go on to expand the open cells whose keys
+// tie with the start's at a smaller k2, which the next repair does if it
+// needs them. 8-connected searches use the heap. A restart resets only the
+// cells whose rhs became finite since the last one (touched_), not the grid.
+// Parameter: restart_fraction in [0, 1] (default 0.005, measured on
 // experiments/examples/dstar_lite.json: docs/performance.md).
 //
 // Termination: an expansion or time limit stops the repair with
@@ -61,7 +65,7 @@ namespace foresight::planners {
 
 class DStarLite final : public Planner {
  public:
-  explicit DStarLite(double restart_fraction = 0.02) : restart_fraction_(restart_fraction) {}
+  explicit DStarLite(double restart_fraction = 0.005) : restart_fraction_(restart_fraction) {}
   PlannerCapabilities capabilities() const override { return {.incremental = true}; }
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
@@ -124,6 +128,8 @@ class DStarLite final : public Planner {
   int start_ = -1, goal_ = -1, last_ = -1;
   double km_ = 0.0;
   std::vector<double> g_, rhs_;
+  std::vector<int> touched_;         // cells whose rhs became finite since the last restart
+  bool touched_all_ = false;         // touched_ overflowed: the next restart resets everything
   std::vector<Entry> heap_;
   std::vector<int> pos_;             // index in heap_, -1 when not queued
   std::vector<std::uint32_t> seen_;  // path extraction stamps

@@ -59,7 +59,7 @@ void register_plugins(Registry<Planner>& planners, Registry<RiskModel>& risks,
                });
   planners.add("dstar_lite",
                "D* Lite on layer 0, repaired between calls (Koenig & Likhachev 2002, Fig. 4)",
-               {param::number("restart_fraction", 0.02, 0.0, 1.0,
+               {param::number("restart_fraction", 0.005, 0.0, 1.0,
                               "search afresh instead of repairing when more than this share of "
                               "the cells changed since the last call")},
                [](const Params& p) { return std::make_unique<DStarLite>(p.number("restart_fraction")); });

@@ -208,4 +208,82 @@ TEST(DStarLite, EqualsAStarWhetherItRestartsOrRepairs) {
     }
 }
 
+// A cell whose rhs only a repair made finite (the corridor cell next to a
+// goal-side cell that was blocked when the search settled it, then
+// unblocked) must be reset by the next restart too: with a stale rhs (its
+// distance to the old goal) the fresh search towards a new goal would not
+// relax it, and the only corridor would look cut.
+TEST(DStarLite, ARestartResetsWhatARepairTouched) {
+  Grid g(100, 10, Connectivity::four);  // row 0 a corridor, the rest walls: 1000 cells
+  for (int y = 1; y < 10; ++y)
+    for (int x = 0; x < 100; ++x) g.set_blocked({x, y}, true);
+  std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
+  RiskMap r;
+  DStarLite dstar(0.02);
+  AStar astar;
+  PlanResult d, a;
+  dynamic[static_cast<size_t>(g.index({8, 0}))] = 1;  // call 1: the cell before the goal blocked
+  build(g, dynamic, r);
+  dstar.solve({{0, 0}, {9, 0}, 0}, r, {}, d);
+  EXPECT_EQ(d.status, PlanStatus::no_path);
+  dynamic[static_cast<size_t>(g.index({8, 0}))] = 0;  // call 2: one change, repaired
+  build(g, dynamic, r);
+  dstar.solve({{0, 0}, {9, 0}, 1}, r, {}, d);
+  ASSERT_EQ(d.status, PlanStatus::found);
+  EXPECT_EQ(d.cost, 9.0);
+  EXPECT_EQ(dstar.restarts(), 1);
+  dstar.solve({{0, 0}, {50, 0}, 2}, r, {}, d);  // call 3: a new goal, a restart
+  astar.solve({{0, 0}, {50, 0}, 2}, r, {}, a);
+  EXPECT_EQ(dstar.restarts(), 2);
+  ASSERT_EQ(d.status, a.status);
+  EXPECT_EQ(d.cost, 50.0);
+}
+
+// Repairs and restarts in turn (four calls with a few toggled cells, then
+// one with the dynamic cells drawn afresh): a restart resets only the cells
+// the search touched since the last one (touched_), so what the repairs
+// wrote must not leak into the next fresh search. Equal to A* after each call.
+TEST(DStarLite, RestartsAfterRepairsStartClean) {
+  for (auto conn : {Connectivity::four, Connectivity::eight}) {
+    Rng rng(47);
+    boost::random::bernoulli_distribution<double> static_cell(0.2), dyn(0.03);
+    boost::random::uniform_int_distribution<int> any(0, 50 * 40 - 1);
+    Grid g(50, 40, conn);
+    for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
+    const Cell goal{49, 39};
+    Cell start{0, 0};
+    g.set_blocked(start, false);
+    g.set_blocked(goal, false);
+    std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
+    RiskMap r;
+    DStarLite dstar(0.02);
+    AStar astar;
+    PlanResult d, a;
+    int found = 0;
+    for (int call = 0; call < 100; ++call) {
+      if (call % 5 == 4) {
+        for (int i = 0; i < g.size(); ++i) dynamic[static_cast<size_t>(i)] = i != g.index(goal) && dyn(rng);
+      } else {
+        for (int k = 0; k < 3; ++k) {
+          const int i = any(rng);
+          if (i != g.index(goal)) dynamic[static_cast<size_t>(i)] ^= 1;
+        }
+      }
+      build(g, dynamic, r);
+      const PlanRequest req{start, goal, call};
+      dstar.solve(req, r, {}, d);
+      astar.solve(req, r, {}, a);
+      ASSERT_EQ(d.status, a.status) << "call " << call;
+      if (a.status != PlanStatus::found) continue;
+      ++found;
+      ASSERT_NEAR(d.cost, a.cost, 1e-9) << "call " << call << " restarts " << dstar.restarts();
+      check_path(r, req, d);
+      if (d.path.size() > 2 && call % 7 == 0) start = d.path[1].cell;
+    }
+    EXPECT_GT(found, 50);
+    EXPECT_GE(dstar.restarts(), 20);   // every fifth call
+    EXPECT_LT(dstar.restarts(), 60);   // the others repaired
+  }
+}
+
 }  // namespace
