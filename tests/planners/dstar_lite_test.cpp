@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <functional>
 
 #include <boost/random/bernoulli_distribution.hpp>
 #include <boost/random/uniform_int_distribution.hpp>
@@ -161,6 +162,48 @@ TEST(DStarLite, ResumesAfterALimit) {
   EXPECT_EQ(dstar.restarts(), 1);
 }
 
+// D* Lite (restart_fraction `fraction`) against A* from scratch on a 50 x 40
+// map with 20 % static cells, over `calls` calls: `change` sets the dynamic
+// cells before each call, and the robot steps along the plan when
+// `step(call)`. Equal status and cost after every call, D* Lite's path valid.
+struct Agreement {
+  int found = 0;
+  long long restarts = 0;
+};
+Agreement against_astar(Connectivity conn, double fraction, std::uint64_t seed, int calls,
+                        const std::function<void(int call, int goal, std::vector<std::uint8_t>&, Rng&)>& change,
+                        const std::function<bool(int call)>& step) {
+  Rng rng(seed);
+  boost::random::bernoulli_distribution<double> static_cell(0.2);
+  Grid g(50, 40, conn);
+  for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
+  const Cell goal{49, 39};
+  Cell start{0, 0};
+  g.set_blocked(start, false);
+  g.set_blocked(goal, false);
+  std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
+  RiskMap r;
+  DStarLite dstar(fraction);
+  AStar astar;
+  PlanResult d, a;
+  Agreement out;
+  for (int call = 0; call < calls && !::testing::Test::HasFailure(); ++call) {
+    change(call, g.index(goal), dynamic, rng);
+    build(g, dynamic, r);
+    const PlanRequest req{start, goal, call};
+    dstar.solve(req, r, {}, d);
+    astar.solve(req, r, {}, a);
+    EXPECT_EQ(d.status, a.status) << "call " << call << " fraction " << fraction;
+    if (a.status != PlanStatus::found || d.status != a.status) continue;
+    ++out.found;
+    EXPECT_NEAR(d.cost, a.cost, 1e-9) << "call " << call << " restarts " << dstar.restarts();
+    check_path(r, req, d);
+    if (d.path.size() > 2 && step(call)) start = d.path[1].cell;
+  }
+  out.restarts = dstar.restarts();
+  return out;
+}
+
 // Many cells change per call (as when 200 obstacles move; here the dynamic
 // cells are drawn afresh, 3 % of them, at every call): with
 // restart_fraction 0 every call with a change searches afresh (the bucket
@@ -170,40 +213,20 @@ TEST(DStarLite, ResumesAfterALimit) {
 TEST(DStarLite, EqualsAStarWhetherItRestartsOrRepairs) {
   for (auto conn : {Connectivity::four, Connectivity::eight})
     for (double fraction : {0.0, 0.02, 1.0}) {
-      Rng rng(31);
-      boost::random::bernoulli_distribution<double> static_cell(0.2), dyn(0.03);
-      Grid g(50, 40, conn);
-      for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
-      const Cell goal{49, 39};
-      Cell start{0, 0};
-      g.set_blocked(start, false);
-      g.set_blocked(goal, false);
-      std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
-      RiskMap r;
-      DStarLite dstar(fraction);
-      AStar astar;
-      PlanResult d, a;
-      int found = 0;
-      for (int call = 0; call < 60; ++call) {
-        for (int i = 0; i < g.size(); ++i)  // about 6 % of the cells change per call
-          dynamic[static_cast<size_t>(i)] = i != g.index(goal) && dyn(rng);
-        build(g, dynamic, r);
-        const PlanRequest req{start, goal, call};
-        dstar.solve(req, r, {}, d);
-        astar.solve(req, r, {}, a);
-        ASSERT_EQ(d.status, a.status) << "call " << call << " fraction " << fraction;
-        if (a.status != PlanStatus::found) continue;
-        ++found;
-        ASSERT_NEAR(d.cost, a.cost, 1e-9) << "call " << call << " fraction " << fraction;
-        check_path(r, req, d);
-        if (d.path.size() > 2) start = d.path[1].cell;
-      }
-      EXPECT_GT(found, 20);
+      boost::random::bernoulli_distribution<double> dyn(0.03);
+      const Agreement r = against_astar(
+          conn, fraction, 31, 60,
+          [&](int, int goal, std::vector<std::uint8_t>& dynamic, Rng& rng) {
+            for (int i = 0; i < static_cast<int>(dynamic.size()); ++i)  // about 6 % change per call
+              dynamic[static_cast<size_t>(i)] = i != goal && dyn(rng);
+          },
+          [](int) { return true; });
+      EXPECT_GT(r.found, 20);
       if (fraction == 0.0) {
-        EXPECT_GT(dstar.restarts(), 50);
+        EXPECT_GT(r.restarts, 50);
       }
       if (fraction == 1.0) {
-        EXPECT_EQ(dstar.restarts(), 1);
+        EXPECT_EQ(r.restarts, 1);
       }
     }
 }
@@ -245,44 +268,25 @@ TEST(DStarLite, ARestartResetsWhatARepairTouched) {
 // wrote must not leak into the next fresh search. Equal to A* after each call.
 TEST(DStarLite, RestartsAfterRepairsStartClean) {
   for (auto conn : {Connectivity::four, Connectivity::eight}) {
-    Rng rng(47);
-    boost::random::bernoulli_distribution<double> static_cell(0.2), dyn(0.03);
+    boost::random::bernoulli_distribution<double> dyn(0.03);
     boost::random::uniform_int_distribution<int> any(0, 50 * 40 - 1);
-    Grid g(50, 40, conn);
-    for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
-    const Cell goal{49, 39};
-    Cell start{0, 0};
-    g.set_blocked(start, false);
-    g.set_blocked(goal, false);
-    std::vector<std::uint8_t> dynamic(static_cast<size_t>(g.size()), 0);
-    RiskMap r;
-    DStarLite dstar(0.02);
-    AStar astar;
-    PlanResult d, a;
-    int found = 0;
-    for (int call = 0; call < 100; ++call) {
-      if (call % 5 == 4) {
-        for (int i = 0; i < g.size(); ++i) dynamic[static_cast<size_t>(i)] = i != g.index(goal) && dyn(rng);
-      } else {
-        for (int k = 0; k < 3; ++k) {
-          const int i = any(rng);
-          if (i != g.index(goal)) dynamic[static_cast<size_t>(i)] ^= 1;
-        }
-      }
-      build(g, dynamic, r);
-      const PlanRequest req{start, goal, call};
-      dstar.solve(req, r, {}, d);
-      astar.solve(req, r, {}, a);
-      ASSERT_EQ(d.status, a.status) << "call " << call;
-      if (a.status != PlanStatus::found) continue;
-      ++found;
-      ASSERT_NEAR(d.cost, a.cost, 1e-9) << "call " << call << " restarts " << dstar.restarts();
-      check_path(r, req, d);
-      if (d.path.size() > 2 && call % 7 == 0) start = d.path[1].cell;
-    }
-    EXPECT_GT(found, 50);
-    EXPECT_GE(dstar.restarts(), 20);   // every fifth call
-    EXPECT_LT(dstar.restarts(), 60);   // the others repaired
+    const Agreement r = against_astar(
+        conn, 0.02, 47, 100,
+        [&](int call, int goal, std::vector<std::uint8_t>& dynamic, Rng& rng) {
+          if (call % 5 == 4) {
+            for (int i = 0; i < static_cast<int>(dynamic.size()); ++i)
+              dynamic[static_cast<size_t>(i)] = i != goal && dyn(rng);
+            return;
+          }
+          for (int k = 0; k < 3; ++k) {
+            const int i = any(rng);
+            if (i != goal) dynamic[static_cast<size_t>(i)] ^= 1;
+          }
+        },
+        [](int call) { return call % 7 == 0; });
+    EXPECT_GT(r.found, 50);
+    EXPECT_GE(r.restarts, 20);  // every fifth call
+    EXPECT_LT(r.restarts, 60);  // the others repaired
   }
 }
 
