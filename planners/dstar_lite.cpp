@@ -436,6 +436,12 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
   }
   long long& expansions = out.stats.expansions;
   long long& generated = out.stats.generated;
+  if (touched_.size() > static_cast<size_t>(cells_)) {
+    // Repairs without a restart listed cells again and again: the next
+    // restart resets the whole grid instead (and the list stays short).
+    touched_.clear();
+    touched_all_ = true;
+  }
   for (int attempt = 0; attempt < 2; ++attempt) {
     // A fresh search that settled the start leaves its g exact along the
     // path, and the queue holding every inconsistent cell: Fig. 4's loop
@@ -443,12 +449,6 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     // start's at a smaller k2 (many, with Manhattan ties). That work is left
     // to the next call's repair, which takes the queue as it is (as after a
     // limit), and is never done when the next call restarts.
-    if (touched_.size() > static_cast<size_t>(cells_)) {
-      // Repairs without a restart listed cells again and again: the next
-      // restart resets the whole grid instead (and the list stays short).
-      touched_.clear();
-      touched_all_ = true;
-    }
     bool settled = false;
     if (fresh_ && dirs_ == 4) {
       if (!fresh_compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
