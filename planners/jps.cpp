@@ -266,20 +266,14 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
   };
   // The successor of (x, y) in direction (dx, dy): the number of steps to
   // it, 0 when there is none.
-  auto successor = [&](int x, int y, int dx, int dy) -> int {
-    if (!plus_)
-      return dx != 0 && dy != 0 ? jump_diagonal(x, y, dx, dy, gx, gy)
-                                : jump_straight(x, y, dx, dy, gx, gy);
+  // The jump point (or the goal) straight ahead of (x, y) in direction
+  // (dx, dy), as the number of steps to it; 0 when there is none.
+  auto straight = [&](int x, int y, int dx, int dy) -> int {
+    if (!plus_) return jump_straight(x, y, dx, dy, gx, gy);
     const int d = dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
                         static_cast<size_t>(code(dx, dy))];
-    const int reach = std::abs(d);
-    if (dx == 0 || dy == 0) {
-      const int ahead = dy == 0 ? (gy == y ? (gx - x) * dx : 0) : (gx == x ? (gy - y) * dy : 0);
-      if (ahead > 0 && ahead <= reach) return ahead;  // the goal
-    } else if ((gx - x) * dx > 0 && (gy - y) * dy > 0) {
-      const int m = std::min(std::abs(gx - x), std::abs(gy - y));
-      if (m <= reach) return m;  // a target jump point
-    }
+    const int ahead = dy == 0 ? (gy == y ? (gx - x) * dx : 0) : (gx == x ? (gy - y) * dy : 0);
+    if (ahead > 0 && ahead <= std::abs(d)) return ahead;  // the goal
     return d > 0 ? d : 0;
   };
   push(start, req.start.x, req.start.y, 0.0, -1, 0);
@@ -330,54 +324,41 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     cur.stamp |= 1;
     ++expansions;
     const int x = e.index % w, y = e.index / w;
-    // JPS+ with intercardinal pruning (Harabor & Grastien 2014, §5; Warthog's
-    // jps2+): a diagonal jump point is not put on the open list; the
-    // straight jump points (and the goal) found from it are generated at
-    // once, as successors of this node at their octile distance (the path
-    // to them runs diagonally first, then straight), and the diagonal scan
-    // goes on from it. A goal in the quadrant ends the scan at its target
-    // jump point, which is pushed as before.
+    // Intercardinal pruning (header): the diagonal jump points are not put
+    // on the open list; the straight jump points (and the goal) found from
+    // each are generated at once, as successors of this node at their
+    // octile distance, and the scan goes on along the diagonal. The next
+    // diagonal stop comes from the tables (JPS+; a goal in the quadrant ends
+    // the scan at its target jump point, pushed as a diagonal node) or from
+    // jump_diagonal, which stops where a straight jump finds a jump point or
+    // the goal.
     auto scan_diagonal = [&](int dx, int dy) {
+      const auto dir = static_cast<std::uint32_t>(code(dx, dy));
       int cx = x, cy = y, k = 0;  // k diagonal steps from (x, y)
       for (;;) {
-        const int d = dist_[(static_cast<size_t>(cy) * static_cast<size_t>(w) + static_cast<size_t>(cx)) * 8 +
-                            static_cast<size_t>(code(dx, dy))];
-        if ((gx - cx) * dx > 0 && (gy - cy) * dy > 0) {
-          const int m = std::min(std::abs(gx - cx), std::abs(gy - cy));
-          if (m <= std::abs(d)) {
-            push(e.index + (k + m) * (dy * w + dx), cx + m * dx, cy + m * dy, e.g + kSqrt2 * (k + m), e.index,
-                 static_cast<std::uint32_t>(code(dx, dy)));
-            return;
+        int d;
+        if (plus_) {
+          d = dist_[(static_cast<size_t>(cy) * static_cast<size_t>(w) + static_cast<size_t>(cx)) * 8 + dir];
+          if ((gx - cx) * dx > 0 && (gy - cy) * dy > 0) {
+            const int m = std::min(std::abs(gx - cx), std::abs(gy - cy));
+            if (m <= std::abs(d)) {
+              push(e.index + (k + m) * (dy * w + dx), cx + m * dx, cy + m * dy, e.g + kSqrt2 * (k + m), e.index, dir);
+              return;
+            }
           }
+        } else {
+          d = jump_diagonal(cx, cy, dx, dy, gx, gy);
         }
         if (d <= 0) return;
         k += d;
         cx += d * dx;
         cy += d * dy;
-        for (const auto& [sx, sy] : {std::pair{dx, 0}, std::pair{0, dy}}) {
-          const int steps = successor(cx, cy, sx, sy);
-          if (steps == 0) continue;
-          const int tx = cx + steps * sx, ty = cy + steps * sy;
-          push(ty * w + tx, tx, ty, e.g + kSqrt2 * k + steps, e.index, static_cast<std::uint32_t>(code(sx, sy)));
-        }
-      }
-    };
-    // The same pruning with online jumps: jump_diagonal stops where a
-    // straight jump finds a jump point or the goal.
-    auto scan_diagonal_online = [&](int dx, int dy) {
-      int cx = x, cy = y, k = 0;
-      for (;;) {
-        const int d = jump_diagonal(cx, cy, dx, dy, gx, gy);
-        if (d == 0) return;
-        k += d;
-        cx += d * dx;
-        cy += d * dy;
-        if (cx == gx && cy == gy) {
-          push(goal, cx, cy, e.g + kSqrt2 * k, e.index, static_cast<std::uint32_t>(code(dx, dy)));
+        if (cx == gx && cy == gy) {  // online only: JPS+ found it as a target above
+          push(goal, cx, cy, e.g + kSqrt2 * k, e.index, dir);
           return;
         }
         for (const auto& [sx, sy] : {std::pair{dx, 0}, std::pair{0, dy}}) {
-          const int steps = jump_straight(cx, cy, sx, sy, gx, gy);
+          const int steps = straight(cx, cy, sx, sy);
           if (steps == 0) continue;
           const int tx = cx + steps * sx, ty = cy + steps * sy;
           push(ty * w + tx, tx, ty, e.g + kSqrt2 * k + steps, e.index, static_cast<std::uint32_t>(code(sx, sy)));
@@ -385,11 +366,10 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
       }
     };
     auto go = [&](int dx, int dy) {
-      if (dx != 0 && dy != 0) return plus_ ? scan_diagonal(dx, dy) : scan_diagonal_online(dx, dy);
-      const int steps = successor(x, y, dx, dy);
+      if (dx != 0 && dy != 0) return scan_diagonal(dx, dy);
+      const int steps = straight(x, y, dx, dy);
       if (steps == 0) return;
-      push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy,
-           e.g + (dx != 0 && dy != 0 ? kSqrt2 * steps : steps), e.index,
+      push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy, e.g + steps, e.index,
            static_cast<std::uint32_t>(code(dx, dy)));
     };
     const Bits& b = bits_[0];
