@@ -37,7 +37,7 @@ void CostAStar::solve(const PlanRequest& req, const RiskMap& risk, const Termina
   Node* const nodes = nodes_.data();
   open_.clear();
   nodes[start] = {0.0, open_tag, static_cast<std::uint32_t>(start), 0};
-  open_.push_back({moves::distance(req.start, req.goal, conn), 0.0, static_cast<std::uint32_t>(start)});
+  open_.push({moves::distance(req.start, req.goal, conn), 0.0, static_cast<std::uint32_t>(start)});
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
@@ -45,9 +45,7 @@ void CostAStar::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     finish(s);
   };
   while (!open_.empty()) {
-    std::pop_heap(open_.begin(), open_.end(), moves::later);
-    const moves::Entry e = open_.back();
-    open_.pop_back();
+    const moves::Entry e = open_.pop();
     Node& cur = nodes[e.node];
     if (cur.stamp == closed_tag || cur.g != e.g) continue;  // stale
     const int a = static_cast<int>(e.node);
@@ -74,8 +72,7 @@ void CostAStar::solve(const PlanRequest& req, const RiskMap& risk, const Termina
       Node& nb = nodes[b];
       if (nb.stamp == closed_tag || (nb.stamp == open_tag && nb.g <= g)) continue;
       nb = {g, open_tag, static_cast<std::uint32_t>(a), depth};
-      open_.push_back({g + moves::distance(grid.cell(b), req.goal, conn), g, static_cast<std::uint32_t>(b)});
-      std::push_heap(open_.begin(), open_.end(), moves::later);
+      open_.push({g + moves::distance(grid.cell(b), req.goal, conn), g, static_cast<std::uint32_t>(b)});
       ++generated;
     }
   }

@@ -13,7 +13,8 @@
 // depth of that cheapest prefix), which is not space-time optimality
 // (space-time A* and SIPP are). Ties: larger g, then smaller index.
 // PlanResult.cost = length + summed risk cost. Memory: one node per cell
-// stamped with a generation, a binary heap; capacity reused.
+// stamped with a generation, a binary heap with the best new child held
+// beside it (moves::OpenList); capacity reused.
 #pragma once
 
 #include <cstdint>
@@ -39,7 +40,7 @@ class CostAStar {
   };
   std::uint32_t generation_ = 0;
   std::vector<Node> nodes_;
-  std::vector<moves::Entry> open_;
+  moves::OpenList open_;
 };
 
 }  // namespace foresight::planners

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <vector>
 #include <cstdint>
 #include <cstdlib>
 
@@ -73,5 +74,53 @@ struct Later {
   }
 };
 inline constexpr Later later{};
+
+/// The open list of the timed searches: a binary heap in `later` order, with
+/// one entry held beside it, the best pushed since the last pop. pop() takes
+/// the held entry when it comes before the heap's top, with no heap
+/// operation; otherwise it pushes it and pops the heap. Either way the pops
+/// come out in exactly the order of the heap alone (ties cannot arise: node
+/// ids differ), so a search's expansions do not change. It pays where a
+/// search runs along a line of equal f with growing g, taking the child it
+/// just made (ties to the larger g): that child skips the heap. Capacity is
+/// kept by clear().
+class OpenList {
+ public:
+  void clear() {
+    heap_.clear();
+    held_ = false;
+  }
+  bool empty() const { return !held_ && heap_.empty(); }
+  void push(const Entry& e) {
+    if (!held_) {
+      best_ = e;
+      held_ = true;
+    } else if (later(best_, e)) {  // e comes first: hold it instead
+      heap_.push_back(best_);
+      std::push_heap(heap_.begin(), heap_.end(), later);
+      best_ = e;
+    } else {
+      heap_.push_back(e);
+      std::push_heap(heap_.begin(), heap_.end(), later);
+    }
+  }
+  Entry pop() {
+    if (held_) {
+      held_ = false;
+      if (heap_.empty() || later(heap_.front(), best_)) return best_;
+      heap_.push_back(best_);
+      std::push_heap(heap_.begin(), heap_.end(), later);
+    }
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const Entry e = heap_.back();
+    heap_.pop_back();
+    return e;
+  }
+
+ private:
+  std::vector<Entry> heap_;
+  Entry best_{};
+  bool held_ = false;
+};
 
 }  // namespace foresight::planners::moves

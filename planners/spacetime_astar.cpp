@@ -57,7 +57,7 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
   Node* const nodes = nodes_.data();
   open_.clear();
   nodes[start] = {open_tag, static_cast<std::uint32_t>(start), 0.0};
-  open_.push_back({f_of(start, 0, 0.0), 0.0, static_cast<std::uint32_t>(start)});
+  open_.push({f_of(start, 0, 0.0), 0.0, static_cast<std::uint32_t>(start)});
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
@@ -66,9 +66,7 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
   };
 
   while (!open_.empty()) {
-    std::pop_heap(open_.begin(), open_.end(), moves::later);
-    const moves::Entry e = open_.back();
-    open_.pop_back();
+    const moves::Entry e = open_.pop();
     Node& cur = nodes[e.node];
     const double g = e.g;
     if (cur.stamp == closed_tag || cur.g != g) continue;  // stale
@@ -104,8 +102,7 @@ void SpaceTimeAStar::solve(const PlanRequest& req, const RiskMap& risk, const Te
       const double ng = g + step + risk.cost(b, next_layer);  // risk cost of the arrival tick
       if (nb.stamp == closed_tag || (nb.stamp == open_tag && nb.g <= ng)) return;
       nb = {open_tag, e.node, ng};
-      open_.push_back({f_of(b, next_layer, ng), ng, id});
-      std::push_heap(open_.begin(), open_.end(), moves::later);
+      open_.push({f_of(b, next_layer, ng), ng, id});
       ++generated;
     };
     for (int m = 0; m < dirs; ++m)

@@ -32,7 +32,8 @@
 // The state space is finite (cells x (L + 1)), each state is closed once.
 //
 // Memory: one node per state, stamped with a generation (no clearing
-// between calls); the open list is a binary heap whose capacity is reused.
+// between calls); the open list is a binary heap with the best new child
+// held beside it (moves::OpenList), capacity reused.
 // More than kMaxStates states (cells x layers) give limit_reached.
 // Parameter: wait_cost >= 0, cost of one tick of waiting (default 1, the
 // cost of a straight move; 0 makes waiting free, large values avoid it).
@@ -69,7 +70,7 @@ class SpaceTimeAStar final : public Planner {
   std::uint32_t generation_ = 0;
   int cells_ = 0;
   std::vector<Node> nodes_;  // state id = layer * cells + cell
-  std::vector<moves::Entry> open_;
+  moves::OpenList open_;
 };
 
 }  // namespace foresight::planners
