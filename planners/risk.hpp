@@ -158,6 +158,24 @@ class RiskMap {
                   int count = 1, int radius = -1);
   /// Cells blocked by dynamic obstacles in a layer (for statistics).
   int dynamic_blocked(int layer) const;
+  /// Cells [x0, x1] x [y0, y1] (empty when x1 < x0), grown to hold others.
+  struct Box {
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+    bool empty() const { return x1 < x0; }
+    bool contains(int x, int y) const { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }
+    void add(int ax, int ay, int bx, int by) {
+      if (empty()) {
+        *this = {ax, ay, bx, by};
+        return;
+      }
+      x0 = std::min(x0, ax), y0 = std::min(y0, ay), x1 = std::max(x1, bx), y1 = std::max(y1, by);
+    }
+  };
+  /// A box outside which layer k (clamped) equals the static grid (blocked
+  /// exactly where it is, probability and cost 0): the box the stamps since
+  /// reset() grew. Planners that read every layer of a cell (SIPP's safe
+  /// intervals) skip the reads outside it.
+  const Box& dynamic_box(int k) const { return dirty_[static_cast<size_t>(k < last_ ? k : last_)]; }
   /// Copies layer `from` (blocked bytes, and probabilities when on) onto layer `to`.
   void copy_layer(int from, int to);
 
@@ -278,18 +296,6 @@ class RiskMap {
   }
   /// Layer `layer` of free_ to write, its box left to the writer.
   float* layer_free(int layer) { return free_.data() + static_cast<size_t>(layer) * static_cast<size_t>(size_); }
-  /// Cells [x0, x1] x [y0, y1] (empty when x1 < x0), grown to hold others.
-  struct Box {
-    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
-    bool empty() const { return x1 < x0; }
-    void add(int ax, int ay, int bx, int by) {
-      if (empty()) {
-        *this = {ax, ay, bx, by};
-        return;
-      }
-      x0 = std::min(x0, ax), y0 = std::min(y0, ay), x1 = std::max(x1, bx), y1 = std::max(y1, by);
-    }
-  };
 
   const Grid* grid_ = nullptr;
   const Forecast* forecast_ = nullptr;

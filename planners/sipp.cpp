@@ -1,27 +1,51 @@
 #include "planners/sipp.hpp"
 
 #include <algorithm>
+#include <type_traits>
 
 #include "core/timer.hpp"
 
 namespace foresight::planners {
 
 void Sipp::clear() {
-  stamp_.clear();
-  first_.clear();
-  count_.clear();
+  cells_.clear();
   pool_.clear();
   labels_.clear();
   open_.clear();
   generation_ = 0;
 }
 
-std::pair<int, int> Sipp::intervals(int cell, int start) {
+std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
   const auto c = static_cast<size_t>(cell);
-  if (stamp_[c] == generation_) return {first_[c], count_[c]};
   const int first = static_cast<int>(pool_.size());
   const int last = static_cast<int>(layers_.size()) - 1;
   int lo = -1;  // start of the current free run of equal cost, -1 outside one
+  if (!risk_->has_cost()) {  // runs of free ticks, read from the bytes alone
+    // (A layer whose dynamic box misses the cell equals the static grid
+    // there, where the cell is free: the search skips static cells.)
+    const int x = cell % width_, y = cell / width_;
+    if (last > 0 && cell != start && !near_.contains(x, y)) {
+      // Free in every layer but perhaps the last (often the only one
+      // stamped far from the robot): one byte decides.
+      pool_.push_back({cell, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
+      cells_[c] = {generation_, first, 1};
+      return {first, 1};
+    }
+    for (int k = 0; k <= last; ++k) {
+      const auto kk = static_cast<size_t>(k);
+      const bool free = !boxes_[kk].contains(x, y) || !layers_[kk][c] || (k == 0 && cell == start);
+      if (lo >= 0 && !free) {
+        pool_.push_back({cell, lo, k - 1, -1, 0.0});
+        lo = -1;
+      } else if (free && lo < 0) {
+        lo = k;
+      }
+    }
+    if (lo >= 0) pool_.push_back({cell, lo, kForever, -1, 0.0});
+    const int count = static_cast<int>(pool_.size()) - first;
+    cells_[c] = {generation_, first, count};
+    return {first, count};
+  }
   double run_cost = 0.0;
   for (int k = 0; k <= last; ++k) {
     const bool free = !layers_[static_cast<size_t>(k)][c] || (k == 0 && cell == start);
@@ -36,13 +60,12 @@ std::pair<int, int> Sipp::intervals(int cell, int start) {
     }
   }
   if (lo >= 0) pool_.push_back({cell, lo, kForever, -1, run_cost});
-  stamp_[c] = generation_;
-  first_[c] = first;
-  count_[c] = static_cast<int>(pool_.size()) - first;
-  return {first, count_[c]};
+  const int count = static_cast<int>(pool_.size()) - first;
+  cells_[c] = {generation_, first, count};
+  return {first, count};
 }
 
-bool Sipp::insert(int state, int t, double c, int parent) {
+bool Sipp::insert_among(int state, int t, double c, int parent) {
   State& st = pool_[static_cast<size_t>(state)];
   // Beyond the last layer the problem is static: times compare clamped.
   const int last = static_cast<int>(layers_.size()) - 1;
@@ -81,22 +104,28 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   };
   if (const auto s = screen_request(req, grid, out)) return finish(*s);
   const int n = grid.size(), w = grid.width();
-  if (stamp_.size() != static_cast<size_t>(n)) {
-    stamp_.assign(static_cast<size_t>(n), 0);
-    first_.assign(static_cast<size_t>(n), 0);
-    count_.assign(static_cast<size_t>(n), 0);
+  if (cells_.size() != static_cast<size_t>(n)) {
+    cells_.assign(static_cast<size_t>(n), CellIntervals{});
     generation_ = 0;
   }
   if (++generation_ == 0) {  // wrapped: clear the stamps once
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    std::fill(cells_.begin(), cells_.end(), CellIntervals{});
     generation_ = 1;
   }
   pool_.clear();
   labels_.clear();
   open_.clear();
   risk_ = &risk;
+  width_ = w;
+  last_layer_ = risk.layers() - 1;
   layers_.resize(static_cast<size_t>(risk.layers()));
-  for (int k = 0; k < risk.layers(); ++k) layers_[static_cast<size_t>(k)] = risk.layer(k);
+  boxes_.resize(static_cast<size_t>(risk.layers()));
+  near_ = {};
+  for (int k = 0; k < risk.layers(); ++k) {
+    layers_[static_cast<size_t>(k)] = risk.layer(k);
+    const RiskMap::Box& b = boxes_[static_cast<size_t>(k)] = risk.dynamic_box(k);
+    if (k + 1 < risk.layers() && !b.empty()) near_.add(b.x0, b.y0, b.x1, b.y1);
+  }
   const int start = grid.index(req.start), goal = grid.index(req.goal);
 
   // The goal is reached only from the first tick (>= 1) of its last free
@@ -113,18 +142,15 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   const Connectivity conn = grid.connectivity();
   const int dirs = moves::count(grid);
   const double w1 = std::min(wait_cost_, 1.0);
-  auto push = [&](int id) {
-    const Label& l = labels_[static_cast<size_t>(id)];
-    const int cell = pool_[static_cast<size_t>(l.state)].cell;
-    const double h =
-        moves::timed_bound(moves::distance(grid.cell(cell), req.goal, conn), goal_lo - l.t, w1);
-    open_.push_back({l.c + h, l.c, static_cast<std::uint32_t>(id)});
-    std::push_heap(open_.begin(), open_.end(), moves::later);
+  // Pushes the newest label, (t, c) at cell (cx, cy).
+  auto push = [&](int cx, int cy, int t, double c) {
+    const double h = moves::timed_bound(moves::distance({cx, cy}, req.goal, conn), goal_lo - t, w1);
+    open_.push({c + h, c, static_cast<std::uint32_t>(labels_.size() - 1)});
   };
 
   const int s0 = intervals(start, start).first;  // its first interval starts at 0
   insert(s0, 0, 0.0, -1);
-  push(0);
+  push(req.start.x, req.start.y, 0, 0.0);
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
@@ -133,12 +159,11 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   };
 
   while (!open_.empty()) {
-    std::pop_heap(open_.begin(), open_.end(), moves::later);
-    const int id = static_cast<int>(open_.back().node);
-    open_.pop_back();
+    const int id = static_cast<int>(open_.pop().node);
     const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
     if (cur.closed || cur.dead) continue;
-    if (pool_[static_cast<size_t>(cur.state)].cell == goal && cur.t >= goal_lo) {
+    const State here = pool_[static_cast<size_t>(cur.state)];  // a copy: intervals() may grow the pool
+    if (here.cell == goal && cur.t >= goal_lo) {
       // Walk back: a label's cell is held from its arrival tick until the
       // tick before its successor's arrival (waits), entered by one move.
       out.path.resize(static_cast<size_t>(cur.t) + 1);
@@ -159,37 +184,47 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     labels_[static_cast<size_t>(id)].closed = true;
     ++expansions;
 
-    const State here = pool_[static_cast<size_t>(cur.state)];  // a copy: intervals() may grow the pool
     const int a = here.cell, x = a % w, y = a / w;
-    for (int m = 0; m < dirs; ++m) {
-      if (!moves::geometric(grid, x, y, m)) continue;
-      const int b = a + moves::kDy[m] * w + moves::kDx[m];
-      if (grid.blocked(b)) continue;
-      const double len = moves::length(m);
-      const auto [first, count] = intervals(b, start);
-      for (int j = first; j < first + count; ++j) {
-        const State nb = pool_[static_cast<size_t>(j)];
-        const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
-        if (t0 > here.hi + 1) break;                // later intervals start later still
-        if (t0 > nb.hi) continue;
-        // Waiting in a costs wait_cost + here.cost a tick, in b wait_cost +
-        // nb.cost: when a is the cheaper place to wait, every later arrival
-        // in the window may be the better one (without risk costs both are
-        // equal and only the earliest is kept). Beyond the last layer times
-        // are equivalent, so the window stops there.
-        const int t1 = here.cost < nb.cost
-                           ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer)})
-                           : t0;
-        for (int t = t0; t <= t1; ++t) {
-          // Leaving at the last safe tick of a: the swap rule may forbid it.
-          if (risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
-          const double c = cur.c + (wait_cost_ + here.cost) * (t - 1 - cur.t) + len + nb.cost;
-          if (!insert(j, t, c, id)) continue;
-          push(static_cast<int>(labels_.size()) - 1);
-          ++generated;
+    // The moves, compiled twice: with risk costs, and without (every
+    // interval's cost 0, so only the earliest arrival is tried).
+    auto moves_from = [&](auto with_cost) {
+      constexpr bool kCost = decltype(with_cost)::value;
+      const double wait_here = wait_cost_ + (kCost ? here.cost : 0.0);
+      for (int m = 0; m < dirs; ++m) {
+        if (!moves::geometric(grid, x, y, m)) continue;
+        const int b = a + moves::kDy[m] * w + moves::kDx[m];
+        if (grid.blocked(b)) continue;
+        const double len = moves::length(m);
+        const auto [first, count] = intervals(b, start);
+        for (int j = first; j < first + count; ++j) {
+          const State& nb = pool_[static_cast<size_t>(j)];  // insert() grows labels_, not pool_
+          const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
+          if (t0 > here.hi + 1) break;                // later intervals start later still
+          if (t0 > nb.hi) continue;
+          // Waiting in a costs wait_cost + here.cost a tick, in b wait_cost +
+          // nb.cost: when a is the cheaper place to wait, every later arrival
+          // in the window may be the better one (without risk costs both are
+          // equal and only the earliest is kept). Beyond the last layer times
+          // are equivalent, so the window stops there.
+          const int t1 = kCost && here.cost < nb.cost
+                             ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer)})
+                             : t0;
+          for (int t = t0; t <= t1; ++t) {
+            // Leaving at the last safe tick of a: the swap rule may forbid it
+            // (a is free until here.hi, so it can only bite after).
+            if (t > here.hi && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
+            const double c = cur.c + wait_here * (t - 1 - cur.t) + len + (kCost ? nb.cost : 0.0);
+            if (!insert(j, t, c, id)) continue;
+            push(x + moves::kDx[m], y + moves::kDy[m], t, c);
+            ++generated;
+          }
         }
       }
-    }
+    };
+    if (risk.has_cost())
+      moves_from(std::true_type{});
+    else
+      moves_from(std::false_type{});
     // Waiting on in a into its next interval, when only the risk cost
     // changes between them (no blocked tick in between).
     if (here.hi != kForever) {
@@ -200,7 +235,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
         const double c = cur.c + (wait_cost_ + here.cost) * (t - 1 - cur.t) + wait_cost_ +
                          pool_[static_cast<size_t>(j)].cost;
         if (insert(j, t, c, id)) {
-          push(static_cast<int>(labels_.size()) - 1);
+          push(x, y, t, c);
           ++generated;
         }
       }

@@ -56,11 +56,14 @@
 //
 // Parameter: wait_cost >= 0 (default 1), as in space-time A*.
 // Memory: per-cell interval lists and the labels in two pools, stamped or
-// cleared per call (capacity reused); the open list is a binary heap whose
-// capacity is reused.
+// cleared per call (capacity reused); the open list is a binary heap with
+// the best new label held beside it (moves::OpenList), capacity reused.
+// Safe intervals are read only where a layer can differ from the static
+// grid (RiskMap::dynamic_box): elsewhere a cell is free in that layer.
 // Capabilities: timed, waits, needs_timed.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -97,20 +100,43 @@ class Sipp final : public Planner {
     bool closed, dead;  // dead: dominated while open
   };
   /// The first state id and count of `cell`'s intervals, computing them once per call.
-  std::pair<int, int> intervals(int cell, int start);
+  std::pair<int, int> intervals(int cell, int start) {
+    const CellIntervals& ci = cells_[static_cast<size_t>(cell)];
+    return ci.stamp == generation_ ? std::pair{ci.first, ci.count} : compute_intervals(cell, start);
+  }
+  std::pair<int, int> compute_intervals(int cell, int start);
   /// Adds the label (t, c) from `parent` to `state` unless a label there
   /// dominates it; drops the open labels it dominates. True when added.
-  bool insert(int state, int t, double c, int parent);
+  bool insert(int state, int t, double c, int parent) {
+    State& st = pool_[static_cast<size_t>(state)];
+    if (st.head >= 0) {  // the newest label, most often the one that dominates, checked here
+      const Label& o = labels_[static_cast<size_t>(st.head)];
+      const int to = std::min(o.t, last_layer_), tc = std::min(t, last_layer_);
+      if (to <= tc && o.c + (wait_cost_ + st.cost) * (tc - to) <= c + kEps) return false;
+      return insert_among(state, t, c, parent);
+    }
+    labels_.push_back({state, t, parent, -1, c, false, false});  // the interval's first label
+    st.head = static_cast<int>(labels_.size()) - 1;
+    return true;
+  }
+  bool insert_among(int state, int t, double c, int parent);
 
   double wait_cost_;
   std::uint32_t generation_ = 0;
-  std::vector<std::uint32_t> stamp_;  // per cell: intervals computed in this generation
-  std::vector<int> first_, count_;    // per cell: its states in pool_
+  struct CellIntervals {  // per cell: its states in pool_, computed in generation `stamp`
+    std::uint32_t stamp = 0;
+    int first = 0, count = 0;
+  };
+  std::vector<CellIntervals> cells_;
   std::vector<State> pool_;
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
-  std::vector<moves::Entry> open_;
+  std::vector<RiskMap::Box> boxes_;           // its layers' dynamic boxes: outside, the layer is static
+  RiskMap::Box near_;                         // the union of those boxes but the last layer's
+  int width_ = 0;
+  int last_layer_ = 0;                        // layers of this call - 1
+  moves::OpenList open_;
 };
 
 }  // namespace foresight::planners

@@ -21,7 +21,11 @@
 //   queries with a path), cost_sum (sum of the costs, length + 1 per tick
 //   waited, over the queries with a path; equal for both planners),
 //   arrival_sum (sum of arrival ticks - t0; may differ between equal-cost
-//   paths).
+//   paths), generated (successors pushed, per query).
+// BM_SpaceTimeAStarReach/H, BM_SippReach/H: the same, with the maps built
+//   within the robot's reach from (1,1) (RiskMap::set_reach), as a trial
+//   builds them for these planners; the same answers, since a search from
+//   the reach's origin reads only what the reach keeps exact.
 // BM_WaitCorridorSpaceTimeAStar/T/C, BM_WaitCorridorSipp/T/C: a wait-heavy
 //   query (wait_corridor below): a 16 x 16 room opening into a corridor of
 //   48 cells whose 25th cell is crossed by traffic (blocked) during ticks
@@ -130,7 +134,7 @@ BENCHMARK(BM_AStarAfterChange)->Unit(benchmark::kMicrosecond);
 
 constexpr int kFrames = 16;
 
-std::vector<RiskMap> timed_maps(int horizon) {
+std::vector<RiskMap> timed_maps(int horizon, bool reach) {
   experiments::Plugins plugins;
   experiments::register_builtin(plugins);
   const json w = resolve_plugin("world", json::parse(R"({
@@ -165,6 +169,7 @@ std::vector<RiskMap> timed_maps(int horizon) {
     if (t >= 20) {
       const auto k = static_cast<size_t>(t - 20);
       ukf.forecast(horizon, forecasts[k]);
+      if (reach) maps[k].set_reach(kStart);  // as a trial does: the robot is at the query's start
       model.build(world->grid(), forecasts[k], maps[k]);
     }
     world->step();
@@ -173,8 +178,8 @@ std::vector<RiskMap> timed_maps(int horizon) {
 }
 
 template <class P>
-void timed_queries(benchmark::State& state) {
-  const auto maps = timed_maps(static_cast<int>(state.range(0)));
+void timed_queries(benchmark::State& state, bool reach = false) {
+  const auto maps = timed_maps(static_cast<int>(state.range(0)), reach);
   P planner;
   PlanResult res;
   size_t k = 0;
@@ -185,11 +190,12 @@ void timed_queries(benchmark::State& state) {
   }
   // Counters from one untimed pass over the kFrames maps, so that both
   // planners report the same queries whatever their iteration counts.
-  long long expansions = 0, found = 0, arrival = 0;
+  long long expansions = 0, generated = 0, found = 0, arrival = 0;
   double cost = 0.0;
   for (const auto& m : maps) {
     planner.solve({kStart, kGoal, 0}, m, {}, res);
     expansions += res.stats.expansions;
+    generated += res.stats.generated;
     if (res.status == PlanStatus::found) {
       ++found;
       arrival += static_cast<long long>(res.path.size()) - 1;
@@ -198,6 +204,7 @@ void timed_queries(benchmark::State& state) {
   }
   const auto n = static_cast<double>(maps.size());
   state.counters["expansions"] = static_cast<double>(expansions) / n;
+  state.counters["generated"] = static_cast<double>(generated) / n;
   state.counters["found"] = static_cast<double>(found) / n;
   state.counters["arrival_sum"] = static_cast<double>(arrival);
   state.counters["cost_sum"] = cost;
@@ -208,6 +215,12 @@ BENCHMARK(BM_SpaceTimeAStar)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 void BM_Sipp(benchmark::State& state) { timed_queries<Sipp>(state); }
 BENCHMARK(BM_Sipp)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_SpaceTimeAStarReach(benchmark::State& state) { timed_queries<SpaceTimeAStar>(state, true); }
+BENCHMARK(BM_SpaceTimeAStarReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_SippReach(benchmark::State& state) { timed_queries<Sipp>(state, true); }
+BENCHMARK(BM_SippReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 
 // ---- a wait-heavy query: a corridor crossed by traffic ----------------------

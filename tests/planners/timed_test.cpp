@@ -271,41 +271,59 @@ TEST_F(TimedPlanners, WithoutDynamicObstaclesSpaceTimeEqualsAStar) {
 // a row or a column (bouncing at the border), 4- and 8-connected, both
 // beyond-horizon readings, wait costs 0, 0.25, 1 and 3. SIPP's cost equals
 // space-time A*'s (both optimal for length + wait_cost per tick waited).
+// A seeded random timed instance: a 6..14 x 6..14 grid (4- or
+// 8-connected, 15 % static cells), 1..10 obstacles bouncing along an axis
+// at 1..2 cells per tick, horizon 0..12, beyond "last" or "snapshot"; the
+// query runs from (0, 0) to the far corner.
+struct TimedInstance {
+  Grid grid;
+  Forecast forecast;
+  json model;
+  Cell start, goal;
+};
+TimedInstance random_timed_instance(Rng& rng) {
+  boost::random::bernoulli_distribution<double> coin(0.5), static_cell(0.15);
+  boost::random::uniform_int_distribution<int> size(6, 14), count(1, 10), hor(0, 12), speed(1, 2);
+  const int w = size(rng), h = size(rng);
+  Grid g(w, h, coin(rng) ? Connectivity::eight : Connectivity::four);
+  for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
+  const Cell s{0, 0}, t{w - 1, h - 1};
+  g.set_blocked(s, false);
+  g.set_blocked(t, false);
+  const int horizon = hor(rng);
+  std::vector<std::vector<Cell>> tracks(static_cast<size_t>(count(rng)));
+  for (auto& tr : tracks) {
+    boost::random::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1);
+    int x = ux(rng), y = uy(rng), v = speed(rng) * (coin(rng) ? 1 : -1);
+    const bool along_x = coin(rng);
+    for (int j = 0; j <= horizon; ++j) {
+      tr.push_back({x, y});
+      int& p = along_x ? x : y;
+      const int lim = (along_x ? w : h) - 1;
+      p += v;
+      if (p < 0 || p > lim) {
+        v = -v;
+        p = std::clamp(p, 0, lim);
+      }
+    }
+  }
+  Forecast f = exact_forecast(tracks, horizon);
+  json model = timed_params(horizon, coin(rng) ? "last" : "snapshot");
+  return {std::move(g), std::move(f), std::move(model), s, t};
+}
+
 TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
   Rng rng(77);
-  boost::random::bernoulli_distribution<double> coin(0.5), static_cell(0.15);
-  boost::random::uniform_int_distribution<int> size(6, 14), count(1, 10), hor(0, 12), speed(1, 2),
-      pick(0, 3);
+  boost::random::uniform_int_distribution<int> pick(0, 3);
   const double wait_costs[] = {0.0, 0.25, 1.0, 3.0};
   RiskMap r;
   int found = 0, none = 0, waited = 0;
   long long exp_st = 0, exp_sipp = 0;
   for (int k = 0; k < 400; ++k) {
-    const int w = size(rng), h = size(rng);
-    Grid g(w, h, coin(rng) ? Connectivity::eight : Connectivity::four);
-    for (int i = 0; i < g.size(); ++i) g.set_blocked(g.cell(i), static_cell(rng));
-    const Cell s{0, 0}, t{w - 1, h - 1};
-    g.set_blocked(s, false);
-    g.set_blocked(t, false);
-    const int horizon = hor(rng);
-    std::vector<std::vector<Cell>> tracks(static_cast<size_t>(count(rng)));
-    for (auto& tr : tracks) {
-      boost::random::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1);
-      int x = ux(rng), y = uy(rng), v = speed(rng) * (coin(rng) ? 1 : -1);
-      const bool along_x = coin(rng);
-      for (int j = 0; j <= horizon; ++j) {
-        tr.push_back({x, y});
-        int& p = along_x ? x : y;
-        const int lim = (along_x ? w : h) - 1;
-        p += v;
-        if (p < 0 || p > lim) {
-          v = -v;
-          p = std::clamp(p, 0, lim);
-        }
-      }
-    }
-    const Forecast f = exact_forecast(tracks, horizon);
-    TimedRisk(Params(timed_params(horizon, coin(rng) ? "last" : "snapshot"))).build(g, f, r);
+    const TimedInstance in = random_timed_instance(rng);
+    const Grid& g = in.grid;
+    const Cell s = in.start, t = in.goal;
+    TimedRisk(Params(in.model)).build(g, in.forecast, r);
     const PlanRequest req{s, t, 3};
     const double wc = wait_costs[pick(rng)];
     SpaceTimeAStar st_k(wc);
@@ -343,6 +361,117 @@ TEST_F(TimedPlanners, SippEqualsSpaceTimeAStarOnRandomInstances) {
       "400 instances: %d found (%d with waits), %d without a path; expansions: space-time A* "
       "%lld, SIPP %lld\n",
       found, waited, none, exp_st, exp_sipp);
+}
+
+// The held entry of moves::OpenList changes nothing but the work: pops
+// come out in the order of a plain heap on (f, larger g, smaller node),
+// over random pushes and pops with many ties in f and g.
+TEST(OpenList, PopsInTheOrderOfAPlainHeap) {
+  Rng rng(80);
+  boost::random::uniform_int_distribution<int> small(0, 6), pushes(0, 3);
+  moves::OpenList open;
+  std::vector<moves::Entry> heap;
+  std::uint32_t id = 0;
+  int popped = 0, held_first = 0;
+  for (int round = 0; round < 20000; ++round) {
+    const int n = pushes(rng);
+    for (int j = 0; j < n; ++j) {
+      const double f = small(rng), g = std::min<double>(f, small(rng));
+      const moves::Entry e{f, g, id++};
+      open.push(e);
+      heap.push_back(e);
+      std::push_heap(heap.begin(), heap.end(), moves::later);
+    }
+    if (heap.empty()) {
+      ASSERT_TRUE(open.empty());
+      continue;
+    }
+    std::pop_heap(heap.begin(), heap.end(), moves::later);
+    const moves::Entry want = heap.back();
+    heap.pop_back();
+    const moves::Entry got = open.pop();
+    ASSERT_EQ(got.node, want.node) << "pop " << popped;
+    held_first += n > 0 && got.node >= id - static_cast<std::uint32_t>(n);
+    ++popped;
+  }
+  EXPECT_GT(popped, 10000);
+  EXPECT_GT(held_first, 1000);  // the held entry was the one popped, often
+  open.clear();
+  EXPECT_TRUE(open.empty());
+}
+
+// A map built within the reach of the query's start (RiskMap::set_reach,
+// as a trial builds it for these planners) leaves out obstacles the robot
+// cannot meet, so both planners find what they find on the whole map, at
+// the same cost. SIPP reads a layer only inside its dynamic box, which the
+// reach shrinks (tests/bench/grid_planners_bench.cpp, BM_SippReach).
+TEST(TimedPlannersWithinReach, CostsEqualThoseOnTheWholeMap) {
+  Rng rng(78);
+  RiskMap whole, near;
+  int found = 0, smaller = 0;
+  for (int k = 0; k < 300; ++k) {
+    const TimedInstance in = random_timed_instance(rng);
+    const TimedRisk model{Params(in.model)};
+    model.build(in.grid, in.forecast, whole);
+    near.set_reach(in.start);
+    model.build(in.grid, in.forecast, near);
+    int area_whole = 0, area_near = 0;
+    for (int l = 0; l < whole.layers(); ++l) {
+      const RiskMap::Box bw = whole.dynamic_box(l), bn = near.dynamic_box(l);
+      if (!bw.empty()) area_whole += (bw.x1 - bw.x0 + 1) * (bw.y1 - bw.y0 + 1);
+      if (!bn.empty()) area_near += (bn.x1 - bn.x0 + 1) * (bn.y1 - bn.y0 + 1);
+    }
+    smaller += area_near < area_whole;
+    const PlanRequest req{in.start, in.goal, 0};
+    SpaceTimeAStar st;
+    Sipp sipp;
+    PlanResult a, b, c;
+    st.solve(req, whole, {}, a);
+    sipp.solve(req, near, {}, b);
+    sipp.solve(req, whole, {}, c);
+    ASSERT_EQ(a.status, b.status) << "instance " << k;
+    ASSERT_EQ(a.status, c.status) << "instance " << k;
+    if (a.status != PlanStatus::found) continue;
+    ++found;
+    EXPECT_NEAR(a.cost, b.cost, 1e-9) << "instance " << k;
+    EXPECT_NEAR(a.cost, c.cost, 1e-9) << "instance " << k;
+    expect_valid_timed(whole, req, b);
+  }
+  EXPECT_GT(found, 100);
+  EXPECT_GT(smaller, 100);  // the reach does shrink the boxes SIPP reads
+}
+
+// Outside its dynamic box a layer equals the static grid (what SIPP relies
+// on to skip it): after gates, after single blocks, and after a rebuild
+// over the same grid, which restores only the boxes.
+TEST(RiskMapDynamicBox, OutsideItEveryLayerIsStatic) {
+  Rng rng(79);
+  RiskMap r;
+  auto check = [&](const Grid& g, int k) {
+    for (int l = 0; l < r.layers(); ++l) {
+      const RiskMap::Box b = r.dynamic_box(l);
+      for (int i = 0; i < g.size(); ++i) {
+        const Cell c = g.cell(i);
+        if (!b.contains(c.x, c.y)) {
+          ASSERT_EQ(r.blocked(i, l), g.blocked(i)) << "instance " << k << ", layer " << l;
+        }
+      }
+    }
+  };
+  int nonempty = 0;
+  for (int k = 0; k < 200; ++k) {
+    const TimedInstance in = random_timed_instance(rng);
+    const TimedRisk model{Params(in.model)};
+    model.build(in.grid, in.forecast, r);
+    check(in.grid, k);
+    boost::random::uniform_int_distribution<int> cell(0, in.grid.size() - 1), layer(0, r.layers() - 1);
+    for (int j = 0; j < 3; ++j) r.block(cell(rng), layer(rng));
+    check(in.grid, k);
+    model.build(in.grid, in.forecast, r);  // the same grid: only the boxes are restored
+    check(in.grid, k);
+    nonempty += !r.dynamic_box(0).empty();
+  }
+  EXPECT_GT(nonempty, 100);
 }
 
 }  // namespace
