@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include <Eigen/Core>
 #include <boost/random/mersenne_twister.hpp>
 
 namespace foresight {
@@ -46,5 +47,16 @@ constexpr std::uint64_t derive_seed(std::uint64_t experiment_seed, std::uint64_t
 }
 
 inline Rng make_rng(std::uint64_t seed) { return Rng(seed); }
+
+/// N draws of `dist` as a vector, v(0) drawn first. A constructor's
+/// arguments are evaluated in an unspecified order (GCC takes
+/// Vec2(d(rng), d(rng)) right to left, clang left to right), so writing the
+/// draws as arguments would give each compiler other numbers from one seed.
+template <int N, class Dist>
+Eigen::Matrix<double, N, 1> draws(Dist& dist, Rng& rng) {
+  Eigen::Matrix<double, N, 1> v;
+  for (int k = 0; k < N; ++k) v(k) = dist(rng);
+  return v;
+}
 
 }  // namespace foresight

@@ -75,17 +75,6 @@ ParamSpecs scenario_params() {
 // Model keys a scenario may give every filter.
 const std::vector<std::string> kFilterKeys = {"motion", "q", "q_turn", "v0", "w0"};
 
-// Draws one after another: the operands of an expression and a
-// constructor's arguments are evaluated in an unspecified order (GCC takes
-// Vec4(n(rng), n(rng), ...) right to left, clang left to right), which would
-// give another compiler other numbers from the same seed.
-template <int N>
-estimators::VecN<N> normals(boost::random::normal_distribution<double>& n01, Rng& rng) {
-  estimators::VecN<N> v;
-  for (int k = 0; k < N; ++k) v(k) = n01(rng);
-  return v;
-}
-
 // A magnitude in [lo, hi] with a random sign: the magnitude is drawn first.
 double signed_uniform(double lo, double hi, boost::random::uniform_01<double>& u01, Rng& rng) {
   const double magnitude = lo + (hi - lo) * u01(rng);
@@ -150,7 +139,7 @@ TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bo
     if (k > 0) {
       if (motion == "cv") {
         estimators::CvModel{0.0}.f(x, dt);
-        x += L * normals<4>(n01, rng);
+        x += L * draws<4>(n01, rng);
       } else if (motion == "bounce") {
         double vx = x(2) * dt, vy = x(3) * dt;  // reflect_step moves by v per call
         worlds::reflect_step(x(0), vx, max_x);
@@ -172,7 +161,7 @@ TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bo
         }
         if (mode == 0) {
           estimators::CvModel{0.0}.f(x, dt);
-          x += L * normals<4>(n01, rng);
+          x += L * draws<4>(n01, rng);
         } else if (mode == 1) {
           estimators::VecN<5> y;
           y << x, omega;
@@ -190,7 +179,7 @@ TrackingTruth simulate_truth(const TrackingSpec& spec, int scenario, int run, bo
       z(1) = estimators::wrap_angle(z(1) + sb * n01(zrng));
       t.z.push_back(z);
     } else {
-      t.z.push_back(x.head<2>() + r * normals<2>(n01, zrng));
+      t.z.push_back(x.head<2>() + r * draws<2>(n01, zrng));
     }
   }
   return t;

@@ -51,7 +51,7 @@ struct Data {
     rb.bearing_std = 0.01;
     for (int k = 0; k < kSteps; ++k) {
       CvModel{0.01}.f(x, 1.0);
-      x += L * Vec4(n01(rng), n01(rng), n01(rng), n01(rng));
+      x += L * draws<4>(n01, rng);
       position.push_back(x.head<2>() + 0.3 * Vec2d(n01(rng), n01(rng)));
       Vec2d z = rb.h<4>(x);
       range_bearing.push_back(Vec2d(z(0) + 0.1 * n01(rng), wrap_angle(z(1) + 0.01 * n01(rng))));

@@ -140,7 +140,7 @@ void BM_OmplWrapperDiscs(benchmark::State& state) {
   Rng rng = make_rng(kSeed + 1);
   boost::random::uniform_int_distribution<int> u(10, kSize - 11);
   for (int i = 0; i < 40; ++i) {
-    f.mean(0, i) = Vec2(u(rng), u(rng));
+    f.mean(0, i) = draws<2>(u, rng);
     f.cov(0, i) = Mat2::Identity() * 0.09;
   }
   run_wrapper(state, &f, true);

@@ -215,7 +215,7 @@ TEST(Aukf, LearnsAnUnderstatedMeasurementNoise) {
   double nees_a = 0, nees_u = 0;
   for (int k = 1; k <= 400; ++k) {
     const Vec4 truth(0.5 * k, 0.2 * k, 0.5, 0.2);
-    const Vec2 zk = truth.head<2>() + Vec2(n01(rng), n01(rng));
+    const Vec2 zk = truth.head<2>() + draws<2>(n01, rng);
     for (Track* f : {a.get(), u.get()}) {
       f->predict(1.0);
       f->update(zk);
@@ -363,10 +363,10 @@ LinearRun simulate_cv(Rng& rng, int steps, double q, double r, double v0) {
   for (int k = 0; k <= steps; ++k) {
     if (k > 0) {
       CvModel{q}.f(x, 1.0);
-      x += L * Vec4(n01(rng), n01(rng), n01(rng), n01(rng));
+      x += L * draws<4>(n01, rng);
     }
     run.x.push_back(x);
-    run.z.push_back(x.head<2>() + r * Vec2(n01(rng), n01(rng)));
+    run.z.push_back(x.head<2>() + r * draws<2>(n01, rng));
   }
   return run;
 }
@@ -568,7 +568,7 @@ TEST_P(EveryFilter, SurvivesALargeGapInTime) {
   Rng rng = make_rng(13);
   boost::random::normal_distribution<double> n01(0.0, 1.0);
   auto at = [](double t) { return Vec2(1.0 + 0.5 * t, 2.0 - 0.25 * t); };
-  f->start(at(0.0) + 0.3 * Vec2(n01(rng), n01(rng)));
+  f->start(at(0.0) + 0.3 * draws<2>(n01, rng));
   double t = 0;
   for (int k = 1; k <= 60; ++k) {
     const double dt = k == 30 ? 500.0 : 1.0;  // the gap
@@ -577,7 +577,7 @@ TEST_P(EveryFilter, SurvivesALargeGapInTime) {
     const TrackEstimate e = f->estimate();
     ASSERT_TRUE(e.x.allFinite() && e.P.allFinite()) << "step " << k;
     ASSERT_TRUE(Eigen::LLT<Mat4>(e.P.topLeftCorner<4, 4>()).info() == Eigen::Success) << "step " << k;
-    f->update(at(t) + 0.3 * Vec2(n01(rng), n01(rng)));
+    f->update(at(t) + 0.3 * draws<2>(n01, rng));
   }
   EXPECT_LT((f->estimate().x.head<2>() - at(t)).norm(), 0.5);
 }
@@ -641,12 +641,12 @@ TEST_P(TurnTracking, CtBeatsCvOnATurn) {
     Rng rng = make_rng(21);
     boost::random::normal_distribution<double> n01(0.0, 1.0);
     VecN<5> x(0.0, 0.0, 1.0, 0.0, 0.1);
-    f->start(x.head<2>() + 0.3 * Vec2(n01(rng), n01(rng)));
+    f->start(x.head<2>() + 0.3 * draws<2>(n01, rng));
     double sum = 0;
     for (int k = 1; k <= 100; ++k) {
       truth_model.f(x, 1.0);
       f->predict(1.0);
-      f->update(x.head<2>() + 0.3 * Vec2(n01(rng), n01(rng)));
+      f->update(x.head<2>() + 0.3 * draws<2>(n01, rng));
       if (k > 20) {
         // 5-step prediction error: where the model matters most.
         Vec2 means[5];

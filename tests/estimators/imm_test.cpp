@@ -113,11 +113,11 @@ Manoeuvre manoeuvre(std::uint64_t seed, double q, double r) {
         CvModel{0.0}.f(y, 1.0);
         x.head<4>() = y;
       }
-      const Vec4 e = L * Vec4(n01(rng), n01(rng), n01(rng), n01(rng));
+      const Vec4 e = L * draws<4>(n01, rng);
       x.head<4>() += e;
     }
     m.x.push_back(x);
-    m.z.push_back(x.head<2>() + r * Vec2(n01(rng), n01(rng)));
+    m.z.push_back(x.head<2>() + r * draws<2>(n01, rng));
   }
   return m;
 }
@@ -215,7 +215,7 @@ TEST(Imm, ModeProbabilitiesFollowTheManoeuvre) {
     for (int k = 0; k < steps; ++k, ++t) {
       x(4) = w;
       if (t > 0) CtModel{0.0, 0.0}.f(x, 1.0);
-      bank->step(t, std::vector<Measurement>{{0, x.head<2>() + 0.05 * Vec2(n01(rng), n01(rng))}},
+      bank->step(t, std::vector<Measurement>{{0, x.head<2>() + 0.05 * draws<2>(n01, rng)}},
                  nullptr);
     }
   };

@@ -212,7 +212,7 @@ class WhiteNoiseMotion final : public worlds::ObstacleMotion {
   void place(const Grid& grid, Cell, Cell, Rng&, std::vector<worlds::Obstacle>& out) const override {
     out.clear();
     for (int i = 0; i < count_; ++i)
-      out.push_back({Vec2(grid.width() / 2, grid.height() / 2), v0_ * Vec2(n01_(rng_), n01_(rng_))});
+      out.push_back({Vec2(grid.width() / 2, grid.height() / 2), v0_ * draws<2>(n01_, rng_)});
   }
   void step(const Grid&, std::vector<worlds::Obstacle>& obstacles) const override {
     // Per axis, (dp, dv) ~ N(0, q [[1/3, 1/2], [1/2, 1]]) = L (n1, n2) with

@@ -89,7 +89,7 @@ void stress(const std::string& type, const StressConfig& c, long long steps, Cou
   const double sigma = 0.3, dt = 0.1;
   Vec2 pos(-20.0, 0.0), vel(1.0, 0.0);
   auto measure = [&](double scale) -> Vec2 {
-    const Vec2 noisy = pos + scale * sigma * Vec2(normal(rng), normal(rng));
+    const Vec2 noisy = pos + scale * sigma * draws<2>(normal, rng);
     if (!c.range_bearing) return noisy;
     return Vec2(std::hypot(noisy.x(), noisy.y()), std::atan2(noisy.y(), noisy.x()));
   };

@@ -209,7 +209,7 @@ TEST_P(ShortcutNearWalls, OnAndOffAgree) {
   boost::random::normal_distribution<double> n01(0.0, 1.0);
   std::vector<Belief4, Eigen::aligned_allocator<Belief4>> ba, bb;
   for (const auto& o : truth) {
-    const Vec2 z = o.p + kR * Vec2(n01(rng), n01(rng));
+    const Vec2 z = o.p + kR * draws<2>(n01, rng);
     ba.push_back(a.init(z));
     bb.push_back(b.init(z));
   }
@@ -225,7 +225,7 @@ TEST_P(ShortcutNearWalls, OnAndOffAgree) {
       ASSERT_LT(max_abs(ba[i].P - bb[i].P), kEqual) << "obstacle " << i << " step " << k;
       if (max_abs(bb[i].x - fx) > 1e-6 || max_abs(bb[i].P - fp) > 1e-6) ++nonlinear;
       else ++linear;
-      const Vec2 z = truth[i].p + kR * Vec2(n01(rng), n01(rng));
+      const Vec2 z = truth[i].p + kR * draws<2>(n01, rng);
       a.update(ba[i], z);
       b.update(bb[i], z);
       ASSERT_LT(max_abs(ba[i].x - bb[i].x), kEqual) << "obstacle " << i << " step " << k;
@@ -283,7 +283,7 @@ TEST(UkfReflection, ForecastMeansStayInsideTheGrid) {
   for (int t = 0; t < 30; ++t) {
     if (t > 0) motion.step(grid, truth);
     z.clear();
-    for (int i = 0; i < 3; ++i) z.push_back({i, truth[i].p + kR * Vec2(n01(rng), n01(rng))});
+    for (int i = 0; i < 3; ++i) z.push_back({i, truth[i].p + kR * draws<2>(n01, rng)});
     bank->step(t, z, nullptr);
     bank->forecast(40, f);
     for (int i = 0; i < 3; ++i) {
@@ -441,7 +441,7 @@ TEST(UkfCore, CovariancesStayExactlySymmetric) {
         ASSERT_LT(max_abs(b.P - b.P.transpose()), 1e-14) << "after predict " << k;
       else
         ASSERT_EQ(b.P, b.P.transpose()) << "after predict " << k;
-      ukf.update(b, p + kR * Vec2(n01(rng), n01(rng)));
+      ukf.update(b, p + kR * draws<2>(n01, rng));
       ASSERT_EQ(b.P, b.P.transpose()) << "after update " << k << ", shortcut " << shortcut;
     }
   }

@@ -349,7 +349,7 @@ TEST(Calibration, ExactForecastRealisesItsPredictedRisk) {
     for (int k = 0; k <= H; ++k) {
       const Eigen::LLT<Mat2> llt(covs[static_cast<size_t>(k)]);
       truth.positions[static_cast<size_t>(k)] = means[static_cast<size_t>(k)] +
-                                                llt.matrixL() * Vec2(n01(rng), n01(rng));
+                                                llt.matrixL() * foresight::draws<2>(n01, rng);
     }
     if (plan_collides(plan, truth)) ++hits;
   }

@@ -82,7 +82,7 @@ void against_monte_carlo(const Vec2& m, const Mat2& c, double extent, std::uint6
   boost::random::normal_distribution<double> z;
   const Mat2 l = c.llt().matrixL();
   for (int s = 0; s < kN; ++s) {
-    const Vec2 p = m + l * Vec2(z(rng), z(rng));
+    const Vec2 p = m + l * draws<2>(z, rng);
     // Cells whose widened square holds p (several when extent > 0).
     for (int dy = -kR; dy <= kR; ++dy)
       for (int dx = -kR; dx <= kR; ++dx) {
