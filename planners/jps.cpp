@@ -99,24 +99,29 @@ int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
   const std::uint64_t* r = b.row(y);
   const std::uint64_t* u = b.row(y - 1);
   const std::uint64_t* d = b.row(y + 1);
-  for (int c = x;; c += 63) {
-    const auto bit = static_cast<unsigned>(c + 64);
-    const size_t k = bit >> 6;
-    const unsigned s = bit & 63;
-    // 64 bits from column c on (bit j = column c + j); the second word's
-    // shift is split so that s = 0 shifts it out entirely.
-    auto window = [&](const std::uint64_t* row) {
-      return (row[k] >> s) | ((row[k + 1] << 1) << (63 - s));
-    };
-    const std::uint64_t bw = window(r), uw = window(u), dw = window(d);
-    const std::uint64_t events = (bw | ((uw << 1) & ~uw) | ((dw << 1) & ~dw)) & ~std::uint64_t{1};
+  // Whole words from the one holding column x (bit = column + 64); the
+  // columns up to x are masked off in the first. A forced neighbour is a
+  // column free above (below) whose predecessor is blocked there: the
+  // predecessor of a word's bit 0 is the previous word's bit 63 (cu, cd).
+  const auto first = static_cast<unsigned>(x + 64);
+  size_t k = first >> 6;
+  const unsigned s = first & 63;
+  std::uint64_t mask = s == 63 ? 0 : ~std::uint64_t{0} << (s + 1);
+  std::uint64_t cu = 0, cd = 0;
+  for (;; ++k) {
+    const std::uint64_t bw = r[k], uw = u[k], dw = d[k];
+    const std::uint64_t events = (bw | (((uw << 1) | cu) & ~uw) | (((dw << 1) | cd) & ~dw)) & mask;
+    const int base = static_cast<int>(k * 64) - 64;  // the column of bit 0
     if (events) {
       const int j = __builtin_ctzll(events);
-      const int col = c + j;
+      const int col = base + j;
       if ((bw >> j) & 1) return goal_x < col ? goal_x : -1;  // a wall: dead end
       return goal_x <= col ? goal_x : col;                   // a forced neighbour
     }
-    if (goal_x <= c + 63) return goal_x;
+    if (goal_x <= base + 63) return goal_x;
+    cu = uw >> 63;
+    cd = dw >> 63;
+    mask = ~std::uint64_t{0};
   }
 }
 
