@@ -1,12 +1,12 @@
 // Moves on the grid shared by the time-aware and incremental planners
-// (space-time A*, SIPP, D* Lite): the neighbour table, the corner rule and
-// the heuristics (docs/planners.md).
+// (space-time A*, SIPP, D* Lite): the neighbour table, the corner rule,
+// the heuristics and the timed searches' open list (docs/planners.md).
 #pragma once
 
 #include <algorithm>
-#include <vector>
 #include <cstdint>
 #include <cstdlib>
+#include <vector>
 
 #include "core/grid.hpp"
 

@@ -65,6 +65,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "planners/grid_moves.hpp"
