@@ -425,17 +425,21 @@ TEST(TimedPlannersWithinReach, CostsEqualThoseOnTheWholeMap) {
     const PlanRequest req{in.start, in.goal, 0};
     SpaceTimeAStar st;
     Sipp sipp;
-    PlanResult a, b, c;
+    PlanResult a, b, c, d;
     st.solve(req, whole, {}, a);
     sipp.solve(req, near, {}, b);
     sipp.solve(req, whole, {}, c);
+    st.solve(req, near, {}, d);
     ASSERT_EQ(a.status, b.status) << "instance " << k;
     ASSERT_EQ(a.status, c.status) << "instance " << k;
+    ASSERT_EQ(a.status, d.status) << "instance " << k;
     if (a.status != PlanStatus::found) continue;
     ++found;
     EXPECT_NEAR(a.cost, b.cost, 1e-9) << "instance " << k;
     EXPECT_NEAR(a.cost, c.cost, 1e-9) << "instance " << k;
-    expect_valid_timed(whole, req, b);
+    EXPECT_NEAR(a.cost, d.cost, 1e-9) << "instance " << k;
+    expect_valid_timed(whole, req, b);  // the plans made within reach are valid on the whole map
+    expect_valid_timed(whole, req, d);
   }
   EXPECT_GT(found, 100);
   EXPECT_GT(smaller, 100);  // the reach does shrink the boxes SIPP reads
