@@ -95,7 +95,9 @@ void Jps::prepare(const RiskMap& risk) {
   if (plus_ && !tables_ok_) build_tables();
 }
 
-int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
+// Inlined into the diagonal scan, which calls it twice a step (GCC kept it
+// a call: 2-6 % of the queries' time on AR0011SR and Berlin_1_256).
+[[gnu::always_inline]] inline int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
   const std::uint64_t* r = b.row(y);
   const std::uint64_t* u = b.row(y - 1);
   const std::uint64_t* d = b.row(y + 1);
@@ -125,7 +127,7 @@ int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
   }
 }
 
-int Jps::jump_straight(int x, int y, int dx, int dy, int gx, int gy) const {
+[[gnu::always_inline]] inline int Jps::jump_straight(int x, int y, int dx, int dy, int gx, int gy) const {
   const int w = width_, h = height_;
   if (dy == 0) {
     if (dx > 0) {
