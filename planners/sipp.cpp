@@ -18,38 +18,25 @@ void Sipp::clear() {
 std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
   const auto c = static_cast<size_t>(cell);
   const int first = static_cast<int>(pool_.size());
-  const int last = static_cast<int>(layers_.size()) - 1;
-  int lo = -1;  // start of the current free run of equal cost, -1 outside one
-  if (!risk_->has_cost()) {  // runs of free ticks, read from the bytes alone
-    // (A layer whose dynamic box misses the cell equals the static grid
-    // there, where the cell is free: the search skips static cells.)
-    const int x = cell % width_, y = cell / width_;
-    if (last > 0 && cell != start && !near_.contains(x, y)) {
-      // Free in every layer but perhaps the last (often the only one
-      // stamped far from the robot): one byte decides.
-      pool_.push_back({cell, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
-      cells_[c] = {generation_, first, 1};
-      return {first, 1};
-    }
-    for (int k = 0; k <= last; ++k) {
-      const auto kk = static_cast<size_t>(k);
-      const bool free = !boxes_[kk].contains(x, y) || !layers_[kk][c] || (k == 0 && cell == start);
-      if (lo >= 0 && !free) {
-        pool_.push_back({cell, lo, k - 1, -1, 0.0});
-        lo = -1;
-      } else if (free && lo < 0) {
-        lo = k;
-      }
-    }
-    if (lo >= 0) pool_.push_back({cell, lo, kForever, -1, 0.0});
-    const int count = static_cast<int>(pool_.size()) - first;
-    cells_[c] = {generation_, first, count};
-    return {first, count};
+  const int last = last_layer_;
+  // A layer whose dynamic box misses the cell equals the static grid there:
+  // free (the search skips static cells) at cost 0.
+  const int x = cell % width_, y = cell / width_;
+  const bool costs = risk_->has_cost();
+  if (!costs && last > 0 && cell != start && !near_.contains(x, y)) {
+    // Free in every layer but perhaps the last (often the only one stamped
+    // far from the robot): one byte decides.
+    pool_.push_back({cell, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
+    cells_[c] = {generation_, first, 1};
+    return {first, 1};
   }
+  int lo = -1;  // start of the current free run of equal cost, -1 outside one
   double run_cost = 0.0;
   for (int k = 0; k <= last; ++k) {
-    const bool free = !layers_[static_cast<size_t>(k)][c] || (k == 0 && cell == start);
-    const double ck = free ? risk_->cost(cell, k) : 0.0;
+    const auto kk = static_cast<size_t>(k);
+    const bool inside = boxes_[kk].contains(x, y);
+    const bool free = !inside || !layers_[kk][c] || (k == 0 && cell == start);
+    const double ck = costs && free && inside ? risk_->cost(cell, k) : 0.0;
     if (lo >= 0 && (!free || ck != run_cost)) {  // the run ends: blocked, or the cost changes
       pool_.push_back({cell, lo, k - 1, -1, run_cost});
       lo = -1;
@@ -68,13 +55,14 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
 bool Sipp::insert_among(int state, int t, double c, int parent) {
   State& st = pool_[static_cast<size_t>(state)];
   // Beyond the last layer the problem is static: times compare clamped.
-  const int last = static_cast<int>(layers_.size()) - 1;
+  const int last = last_layer_;
   const int tc = std::min(t, last);
   const double per_tick = wait_cost_ + st.cost;  // waiting in this interval
   auto dominates = [&](int t1, double c1, int t2, double c2) {
     return t1 <= t2 && c1 + per_tick * (t2 - t1) <= c2 + kEps;
   };
-  for (int l = st.head; l >= 0; l = labels_[static_cast<size_t>(l)].next) {
+  // The newest label (st.head) was checked by insert().
+  for (int l = labels_[static_cast<size_t>(st.head)].next; l >= 0; l = labels_[static_cast<size_t>(l)].next) {
     const Label& o = labels_[static_cast<size_t>(l)];
     if (dominates(std::min(o.t, last), o.c, tc, c)) return false;
   }
@@ -138,7 +126,6 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   for (int j = gfirst + gcount - 1; j > gfirst && pool_[static_cast<size_t>(j - 1)].hi + 1 == goal_lo; --j)
     goal_lo = pool_[static_cast<size_t>(j - 1)].lo;
   goal_lo = std::max(goal_lo, 1);
-  const int last_layer = risk.layers() - 1;
   const Connectivity conn = grid.connectivity();
   const int dirs = moves::count(grid);
   const double w1 = std::min(wait_cost_, 1.0);
@@ -207,7 +194,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
           // equal and only the earliest is kept). Beyond the last layer times
           // are equivalent, so the window stops there.
           const int t1 = kCost && here.cost < nb.cost
-                             ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer)})
+                             ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer_)})
                              : t0;
           for (int t = t0; t <= t1; ++t) {
             // Leaving at the last safe tick of a: the swap rule may forbid it
