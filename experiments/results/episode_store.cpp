@@ -12,7 +12,6 @@ namespace foresight::experiments {
 void store_episode(const std::string& path, const EpisodeKey& key, const std::string& episode) {
   sqlite::Database db(path, sqlite::Database::Mode::read_write,
                       "cannot open the results database for writing", false);
-  db.busy_timeout(10000);
   db.exec(sqlite::episodes_table_sql(), path, "cannot create the episodes table");
   sqlite::Statement st = db.prepare("INSERT OR REPLACE INTO episodes VALUES (?, ?, ?, ?, ?)");
   const std::string blob = deflate_text(episode);

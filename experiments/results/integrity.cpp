@@ -45,6 +45,7 @@ struct Query {
 void open_read_only(Conn& c, const std::string& path) {
   const int rc = sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr);
   if (rc != SQLITE_OK) read_failure(c.db, rc, path, "cannot open the results database");
+  sqlite3_busy_timeout(c.db, sqlite::kBusyTimeoutMs);
 }
 
 // An integer that SQLite printed as text; anything else means a damaged table.

@@ -108,6 +108,7 @@ Recorder::Recorder(const std::string& path, Append) : path_(path) {
       throw;
     }
   }
+  sqlite3_busy_timeout(db_, sqlite::kBusyTimeoutMs);
   try {
     exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
     prepare_inserts();
@@ -155,6 +156,7 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
       throw;
     }
   }
+  sqlite3_busy_timeout(db_, sqlite::kBusyTimeoutMs);
   try {
     // The PRAGMAs first (they cannot run inside a transaction), then the tables
     // and the description in one transaction: a crash leaves all or nothing.

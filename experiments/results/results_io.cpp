@@ -40,6 +40,7 @@ struct Db {
       db = nullptr;
       throw InputError(p, "cannot open: " + msg);
     }
+    sqlite3_busy_timeout(db, sqlite::kBusyTimeoutMs);
   }
   ~Db() { sqlite3_close(db); }
   Db(const Db&) = delete;

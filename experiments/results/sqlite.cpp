@@ -79,6 +79,7 @@ Database::Database(const std::string& path, Mode mode, const std::string& failur
     db_ = nullptr;
     throw InputError(path, with_reason ? failure + ": " + msg : failure);
   }
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
 }
 
 Database::~Database() { sqlite3_close(db_); }
@@ -110,8 +111,6 @@ std::optional<Statement> Database::try_prepare(const std::string& sql) {
     return std::nullopt;
   }
 }
-
-void Database::busy_timeout(int ms) { sqlite3_busy_timeout(db_, ms); }
 
 std::string Database::error() const { return sqlite3_errmsg(db_); }
 

@@ -18,6 +18,13 @@ struct sqlite3_stmt;
 
 namespace foresight::experiments::sqlite {
 
+/// How long every connection to a results database waits for another's lock
+/// before failing with SQLITE_BUSY. Readers rarely block a writer in WAL mode,
+/// but they do while a new database turns to WAL and while SQLite recovers a
+/// log; a reader looking at a run in progress (`foresight status`, sqlite3)
+/// must then delay the run, never end it.
+inline constexpr int kBusyTimeoutMs = 10000;
+
 /// `name` as an SQL identifier: in double quotes, inner quotes doubled.
 inline std::string quote_id(const std::string& name) {
   std::string q = "\"";
@@ -74,7 +81,7 @@ class Database {
   enum class Mode { read_only, read_write, create };
   /// Opens `path` (a file name, or a "file:" URI). On failure throws
   /// InputError(path, failure) — with ": <sqlite message>" appended when
-  /// `with_reason`.
+  /// `with_reason`. The connection waits kBusyTimeoutMs for a lock.
   Database(const std::string& path, Mode mode, const std::string& failure, bool with_reason = true);
   ~Database();
   Database(const Database&) = delete;
@@ -89,8 +96,6 @@ class Database {
   /// A prepared statement, or nothing when `sql` does not compile (a missing table or column).
   std::optional<Statement> try_prepare(const std::string& sql);
 
-  /// Waits up to `ms` for another connection's lock before failing with SQLITE_BUSY.
-  void busy_timeout(int ms);
   std::string error() const;  // the connection's last message
   sqlite3* get() const { return db_; }
   const std::string& path() const { return path_; }

@@ -22,6 +22,7 @@
 
 #include "cli.hpp"
 #include "core/lock.hpp"
+#include "experiments/results/recorder.hpp"
 
 using namespace foresight::testing;
 using ::testing::HasSubstr;
@@ -350,6 +351,45 @@ TEST(Outputs, RunKilledEarlyLeavesADatabaseThatResumeAccepts) {
   { std::ofstream(out / "results.db"); }
   const auto r = run_cli("run " + q(kTiny) + " -q --resume --out " + q(out), dir);
   EXPECT_EQ(r.status, 0) << r.err;
+}
+
+// A reader looking at a run's database (sqlite3, `foresight status`) can hold
+// a lock the writer needs: here a read transaction on the new file before it
+// is in WAL mode, as a reader polling a run that just started does. The
+// recorder waits for it (sqlite::kBusyTimeoutMs) instead of ending the run
+// with "locked by another process".
+TEST(Outputs, AReaderHoldingALockDelaysTheRecorderButDoesNotStopIt) {
+  const auto dir = fresh_dir("reader-lock");
+  const fs::path db = dir / "results.db";
+  { std::ofstream made(db); }  // the file the recorder's open has just made
+  sqlite3* reader = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db.c_str(), &reader, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(reader, "BEGIN; SELECT COUNT(*) FROM sqlite_master;", nullptr, nullptr, nullptr), SQLITE_OK);
+  std::thread release([reader] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    sqlite3_exec(reader, "COMMIT", nullptr, nullptr, nullptr);
+  });
+  foresight::experiments::RecordHeader header;
+  header.name = "reader-lock";
+  header.configs.push_back({0, "default", foresight::json::object(), foresight::json::object()});
+  header.methods = {"astar"};
+  header.set_digest();
+  std::string error;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    foresight::experiments::Recorder rec(db.string(), header, "test");
+    foresight::experiments::TrialResult row;
+    row.success = true;
+    rec.add(row);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  release.join();
+  sqlite3_close(reader);
+  EXPECT_EQ(error, "");
+  EXPECT_GE(waited, 0.4);  // it did wait for the reader
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM trials"), 1);
 }
 
 TEST(Outputs, SigtermDuringMergeLeavesNoTemporaryFile) {
