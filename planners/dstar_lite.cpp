@@ -25,6 +25,7 @@ void DStarLite::clear() {
   map_.clear();
   seen_.clear();
   seen_gen_ = 0;
+  open_in_lists_ = false;
 }
 
 bool DStarLite::geometric(int x, int y, int m) const {
@@ -190,10 +191,11 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   heap_insert(goal_, key_of(goal_));
   active_ = true;
   fresh_ = true;
+  open_in_lists_ = false;
   ++restarts_;
 }
 
-size_t DStarLite::count_changes(const std::uint8_t* layer0) const {
+bool DStarLite::changes_exceed(const std::uint8_t* layer0, size_t limit) const {
   const auto n = static_cast<size_t>(cells_);
   const std::uint8_t* const seen = map_.data();
   size_t changed = 0;
@@ -204,8 +206,9 @@ size_t DStarLite::count_changes(const std::uint8_t* layer0) const {
     std::memcpy(&b, layer0 + w, len);
     if (a == b) continue;
     for (size_t i = w; i < w + len; ++i) changed += seen[i] != layer0[i];
+    if (changed > limit) return true;
   }
-  return changed;
+  return false;
 }
 
 bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
@@ -215,16 +218,9 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
   level_.clear();
   next_level_.clear();
   level_.push_back(goal_);
+  open_in_lists_ = true;
   const int sx = start_ % width_, sy = start_ / width_;
   auto h = [&](int c) { return std::abs(c % width_ - sx) + std::abs(c / width_ - sy); };
-  // The open cells (finite rhs, infinite g) become D* Lite's queue.
-  auto hand_over = [&]() {
-    for (const auto* list : {&level_, &next_level_})
-      for (const int c : *list) {
-        const auto i = static_cast<size_t>(c);
-        if (g_[i] == kInf && rhs_[i] < kInf && pos_[i] < 0) heap_insert(c, key_of(c));
-      }
-  };
   for (;;) {
     if (level_.empty()) {
       if (next_level_.empty()) break;
@@ -261,8 +257,17 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
       ++generated;
     }
   }
-  hand_over();
-  return true;
+  return true;  // the open cells stay in the lists until a repair needs them (hand_over)
+}
+
+void DStarLite::hand_over() {
+  if (!open_in_lists_) return;
+  open_in_lists_ = false;
+  for (const auto* list : {&level_, &next_level_})
+    for (const int c : *list) {
+      const auto i = static_cast<size_t>(c);
+      if (g_[i] == kInf && rhs_[i] < kInf && pos_[i] < 0) heap_insert(c, key_of(c));
+    }
 }
 
 void DStarLite::apply_changes(const std::uint8_t* layer0) {
@@ -419,8 +424,7 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
                     height_ == grid.height() && conn_ == grid.connectivity() &&
                     goal_ == grid.index(req.goal) &&
                     std::memcmp(static_.data(), grid.data().data(), static_.size()) == 0;
-  if (!same || static_cast<double>(count_changes(layer0)) >
-                   restart_fraction_ * static_cast<double>(cells_)) {
+  if (!same || changes_exceed(layer0, static_cast<size_t>(restart_fraction_ * static_cast<double>(cells_)))) {
     restart(grid, layer0, req.start, req.goal);
   } else {
     start_ = grid.index(req.start);
@@ -456,6 +460,7 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
       settled = rhs_[si] < kInf && g_[si] == rhs_[si];
     }
     fresh_ = false;
+    if (!settled) hand_over();  // a repair, or a fresh search that did not reach the start
     if (!settled && !compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
     if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
     if (extract(req, out)) return finish(PlanStatus::found);

@@ -42,7 +42,9 @@
 // or 2 per move; deeper entries first within a level); the cells it leaves
 // open (finite rhs, infinite g) then form D* Lite's queue with their keys,
 // so the invariants of Fig. 4 hold as after the heap-based search and the
-// next call repairs from there. Once it has settled the start, the call
+// next call repairs from there. They are queued only when a repair needs
+// them (the next call repairs instead of restarting, or this search goes on
+// in Fig. 4's loop); a call that restarts drops them unqueued. Once it has settled the start, the call
 // ends there: Fig. 4's loop would go on to expand the open cells whose keys
 // tie with the start's at a smaller k2, which the next repair does if it
 // needs them. 8-connected searches use the heap. A restart resets only the
@@ -103,11 +105,13 @@ class DStarLite final : public Planner {
                const Stopwatch& clock);
   bool extract(const PlanRequest& req, PlanResult& out);
   /// The first search after restart(), 4-connected: a backward A* with a
-  /// bucket queue; leaves the open cells in heap_. False at a limit.
+  /// bucket queue; leaves the open cells in its lists (hand_over). False at a limit.
   bool fresh_compute(const Termination& limit, long long& expansions, long long& generated,
                      const Stopwatch& clock);
-  /// Cells of layer 0 that differ from the map the search last saw.
-  size_t count_changes(const std::uint8_t* layer0) const;
+  /// Queues the open cells (finite rhs, infinite g) a fresh search left in its lists.
+  void hand_over();
+  /// Whether more than `limit` cells of layer 0 differ from the map the search last saw.
+  bool changes_exceed(const std::uint8_t* layer0, size_t limit) const;
 
   // heap with positions, for Fig. 4's U.Update and U.Remove
   void heap_insert(int cell, Key k);
@@ -138,6 +142,7 @@ class DStarLite final : public Planner {
   double restart_fraction_;
   bool fresh_ = false;                    // restart() ran, no search since
   std::vector<int> level_, next_level_;  // fresh_compute's two lists
+  bool open_in_lists_ = false;            // they hold open cells not yet queued
 };
 
 }  // namespace foresight::planners

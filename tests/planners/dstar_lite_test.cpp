@@ -290,4 +290,29 @@ TEST(DStarLite, RestartsAfterRepairsStartClean) {
   }
 }
 
+// The cells a fresh 4-connected search leaves open stay in its lists until
+// the next call repairs (DStarLite::hand_over); a repair that lacked them
+// would find a wrong or no value for the start and fall back to a restart.
+// Here every call after the first repairs a few toggled cells (fraction 1),
+// and the fresh search of the first call is the only one; over 20 maps.
+TEST(DStarLite, RepairsAfterAFreshSearchNeedNoRestart) {
+  boost::random::uniform_int_distribution<int> any(0, 50 * 40 - 1);
+  long long found = 0, restarts = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const Agreement r = against_astar(
+        Connectivity::four, 1.0, seed, 40,
+        [&](int, int goal, std::vector<std::uint8_t>& dynamic, Rng& rng) {
+          for (int k = 0; k < 3; ++k) {
+            const int i = any(rng);
+            if (i != goal) dynamic[static_cast<size_t>(i)] ^= 1;
+          }
+        },
+        [](int) { return true; });
+    found += r.found;
+    restarts += r.restarts;
+  }
+  EXPECT_GT(found, 400);    // of 800 calls (some maps have no path)
+  EXPECT_EQ(restarts, 20);  // one per map: its first call
+}
+
 }  // namespace
