@@ -151,7 +151,7 @@ void DStarLite::update_vertex(int u) {
   }
 }
 
-void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal) {
+void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal, bool same_static) {
   grid_ = &grid;
   width_ = grid.width();
   height_ = grid.height();
@@ -160,7 +160,7 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   dirs_ = moves::count(grid);
   for (int m = 0; m < 8; ++m) offset_[m] = moves::kDy[m] * width_ + moves::kDx[m];
   const auto n = static_cast<size_t>(cells_);
-  static_.assign(grid.data().begin(), grid.data().end());
+  if (!same_static) static_.assign(grid.data().begin(), grid.data().end());
   map_.assign(layer0, layer0 + n);
   if (g_.size() == n && !touched_all_) {
     // Only the cells whose rhs was made finite since the last restart differ
@@ -220,7 +220,6 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
   level_.push_back(goal_);
   open_in_lists_ = true;
   const int sx = start_ % width_, sy = start_ / width_;
-  auto h = [&](int c) { return std::abs(c % width_ - sx) + std::abs(c / width_ - sy); };
   for (;;) {
     if (level_.empty()) {
       if (next_level_.empty()) break;
@@ -243,7 +242,8 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
     g_[ui] = rhs_[ui];
     if (u == start_) break;
     if (map_[ui]) continue;  // edges into a blocked cell cost infinity
-    const int ux = u % width_, uy = u / width_, hu = h(u);
+    const int ux = u % width_, uy = u / width_;
+    const int hu = std::abs(ux - sx) + std::abs(uy - sy);
     const double c = g_[ui] + 1.0;
     for (int m = 0; m < 4; ++m) {
       const int px = ux - moves::kDx[m], py = uy - moves::kDy[m];
@@ -253,7 +253,8 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
       if (s == goal_ || g_[si] != kInf || !(c < rhs_[si])) continue;
       if (rhs_[si] == kInf) touched_.push_back(s);
       rhs_[si] = c;
-      (h(s) < hu ? level_ : next_level_).push_back(s);
+      // f stays (h one less: towards the start) or grows by 2.
+      (std::abs(px - sx) + std::abs(py - sy) < hu ? level_ : next_level_).push_back(s);
       ++generated;
     }
   }
@@ -372,6 +373,7 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
   int s = start_;
   seen_[static_cast<size_t>(s)] = seen_gen_;
   out.path.push_back({req.start, req.t0});
+  const Cell goal{goal_ % width_, goal_ / width_};
   while (s != goal_) {
     if (static_cast<int>(out.path.size()) > cells_) return false;
     const int x = s % width_, y = s / width_;
@@ -382,7 +384,7 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
       const int v = s + offset_[m];
       const double c = cost(v, m) + g_[static_cast<size_t>(v)];
       if (!(c <= best)) continue;
-      const double h = heuristic(v, goal_);
+      const double h = moves::distance({x + moves::kDx[m], y + moves::kDy[m]}, goal, conn_);
       if (c < best || h < best_h || (h == best_h && v < at)) {
         best = c;
         best_h = h;
@@ -425,7 +427,7 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
                     goal_ == grid.index(req.goal) &&
                     std::memcmp(static_.data(), grid.data().data(), static_.size()) == 0;
   if (!same || changes_exceed(layer0, static_cast<size_t>(restart_fraction_ * static_cast<double>(cells_)))) {
-    restart(grid, layer0, req.start, req.goal);
+    restart(grid, layer0, req.start, req.goal, same);
   } else {
     start_ = grid.index(req.start);
     if (start_ != last_) {
@@ -464,7 +466,7 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     if (!settled && !compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
     if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
     if (extract(req, out)) return finish(PlanStatus::found);
-    restart(grid, layer0, req.start, req.goal);  // extraction failed: search afresh once
+    restart(grid, layer0, req.start, req.goal, true);  // extraction failed: search afresh once
   }
   finish(PlanStatus::no_path);
 }

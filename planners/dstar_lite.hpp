@@ -91,7 +91,8 @@ class DStarLite final : public Planner {
     return less(a.key, b.key) || (!less(b.key, a.key) && a.cell < b.cell);
   }
 
-  void restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal);
+  /// Starts the search afresh; same_static: static_ already holds the grid's static cells.
+  void restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal, bool same_static);
   void apply_changes(const std::uint8_t* layer0);
   /// Cost of the move u -> v, m its direction code (infinite into a blocked cell).
   double cost(int v, int m) const;
