@@ -15,18 +15,17 @@ void Sipp::clear() {
   generation_ = 0;
 }
 
-std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
+std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y, int start) {
   const auto c = static_cast<size_t>(cell);
   const int first = static_cast<int>(pool_.size());
   const int last = last_layer_;
   // A layer whose dynamic box misses the cell equals the static grid there:
   // free (the search skips static cells) at cost 0.
-  const int x = cell % width_, y = cell / width_;
   const bool costs = risk_->has_cost();
   if (!costs && last > 0 && cell != start && !near_.contains(x, y)) {
     // Free in every layer but perhaps the last (often the only one stamped
     // far from the robot): one byte decides.
-    pool_.push_back({cell, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
+    pool_.push_back({cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
     cells_[c] = {generation_, first, 1};
     return {first, 1};
   }
@@ -38,7 +37,7 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
     const bool free = !inside || !layers_[kk][c] || (k == 0 && cell == start);
     const double ck = costs && free && inside ? risk_->cost(cell, k) : 0.0;
     if (lo >= 0 && (!free || ck != run_cost)) {  // the run ends: blocked, or the cost changes
-      pool_.push_back({cell, lo, k - 1, -1, run_cost});
+      pool_.push_back({cell, x, y, lo, k - 1, -1, run_cost});
       lo = -1;
     }
     if (free && lo < 0) {
@@ -46,7 +45,7 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int start) {
       run_cost = ck;
     }
   }
-  if (lo >= 0) pool_.push_back({cell, lo, kForever, -1, run_cost});
+  if (lo >= 0) pool_.push_back({cell, x, y, lo, kForever, -1, run_cost});
   const int count = static_cast<int>(pool_.size()) - first;
   cells_[c] = {generation_, first, count};
   return {first, count};
@@ -104,7 +103,6 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   labels_.clear();
   open_.clear();
   risk_ = &risk;
-  width_ = w;
   last_layer_ = risk.layers() - 1;
   layers_.resize(static_cast<size_t>(risk.layers()));
   boxes_.resize(static_cast<size_t>(risk.layers()));
@@ -119,7 +117,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   // The goal is reached only from the first tick (>= 1) of its last free
   // run, from which it stays free (its unbounded safe interval, which the
   // risk cost may split into several intervals of constant cost).
-  const auto [gfirst, gcount] = intervals(goal, start);
+  const auto [gfirst, gcount] = intervals(goal, req.goal.x, req.goal.y, start);
   if (gcount == 0 || pool_[static_cast<size_t>(gfirst + gcount - 1)].hi != kForever)
     return finish(PlanStatus::no_path);
   int goal_lo = pool_[static_cast<size_t>(gfirst + gcount - 1)].lo;
@@ -135,7 +133,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     open_.push({c + h, c, static_cast<std::uint32_t>(labels_.size() - 1)});
   };
 
-  const int s0 = intervals(start, start).first;  // its first interval starts at 0
+  const int s0 = intervals(start, req.start.x, req.start.y, start).first;  // its first interval starts at 0
   insert(s0, 0, 0.0, -1);
   push(req.start.x, req.start.y, 0, 0.0);
   long long expansions = 0, generated = 0;
@@ -171,7 +169,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     labels_[static_cast<size_t>(id)].closed = true;
     ++expansions;
 
-    const int a = here.cell, x = a % w, y = a / w;
+    const int a = here.cell, x = here.x, y = here.y;
     // The moves, compiled twice: with risk costs, and without (every
     // interval's cost 0, so only the earliest arrival is tried).
     auto moves_from = [&](auto with_cost) {
@@ -182,7 +180,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
         const int b = a + moves::kDy[m] * w + moves::kDx[m];
         if (grid.blocked(b)) continue;
         const double len = moves::length(m);
-        const auto [first, count] = intervals(b, start);
+        const auto [first, count] = intervals(b, x + moves::kDx[m], y + moves::kDy[m], start);
         for (int j = first; j < first + count; ++j) {
           const State& nb = pool_[static_cast<size_t>(j)];  // insert() grows labels_, not pool_
           const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
@@ -215,7 +213,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     // Waiting on in a into its next interval, when only the risk cost
     // changes between them (no blocked tick in between).
     if (here.hi != kForever) {
-      const auto [first, count] = intervals(a, start);
+      const auto [first, count] = intervals(a, x, y, start);
       const int j = cur.state + 1;
       if (j < first + count && pool_[static_cast<size_t>(j)].lo == here.hi + 1) {
         const int t = here.hi + 1;

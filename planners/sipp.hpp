@@ -88,6 +88,7 @@ class Sipp final : public Planner {
   static constexpr double kEps = 1e-9;  // cost slack in the dominance test
   struct State {  // one safe interval of one cell
     int cell;
+    int x, y;    // the cell's coordinates (no division per expansion)
     int lo, hi;  // ticks - t0, hi = kForever when unbounded
     int head;    // its first label, -1 when none
     double cost; // risk cost per tick in this interval (0 without risk_cost)
@@ -100,12 +101,13 @@ class Sipp final : public Planner {
     double c;    // cost from the start
     bool closed, dead;  // dead: dominated while open
   };
-  /// The first state id and count of `cell`'s intervals, computing them once per call.
-  std::pair<int, int> intervals(int cell, int start) {
+  /// The first state id and count of the intervals of `cell` at (x, y),
+  /// computing them once per call.
+  std::pair<int, int> intervals(int cell, int x, int y, int start) {
     const CellIntervals& ci = cells_[static_cast<size_t>(cell)];
-    return ci.stamp == generation_ ? std::pair{ci.first, ci.count} : compute_intervals(cell, start);
+    return ci.stamp == generation_ ? std::pair{ci.first, ci.count} : compute_intervals(cell, x, y, start);
   }
-  std::pair<int, int> compute_intervals(int cell, int start);
+  std::pair<int, int> compute_intervals(int cell, int x, int y, int start);
   /// Adds the label (t, c) from `parent` to `state` unless a label there
   /// dominates it; drops the open labels it dominates. True when added.
   bool insert(int state, int t, double c, int parent) {
@@ -135,7 +137,6 @@ class Sipp final : public Planner {
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
   std::vector<RiskMap::Box> boxes_;           // its layers' dynamic boxes: outside, the layer is static
   RiskMap::Box near_;                         // the union of those boxes but the last layer's
-  int width_ = 0;
   int last_layer_ = 0;                        // layers of this call - 1
   moves::OpenList open_;
 };
