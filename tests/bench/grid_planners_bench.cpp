@@ -11,6 +11,10 @@
 //   the cycle (each solve() compares layer 0 with the map it last saw and
 //   repairs); A* searches each map from scratch. Counters: expansions per
 //   query, restarts of D* Lite (1: every change was repaired), cost.
+// BM_DStarLiteAfresh: the same cycle with restart_fraction 0, so that every
+//   call searches afresh (a backward A* from the goal, as the snapshot
+//   trials of experiments/examples/dstar_lite.json mostly do): its cost per
+//   query against BM_AStarAfterChange's.
 // BM_SpaceTimeAStar/H, BM_Sipp/H: the paper's 200x200 configuration (8000
 //   static cells, 2000 axis_bounce obstacles, speeds 0.2..1), built through
 //   the plugin registry as planning_step_bench does; a UKF is warmed up for
@@ -129,6 +133,13 @@ void BM_AStarAfterChange(benchmark::State& state) {
   after_change(state, a);
 }
 BENCHMARK(BM_AStarAfterChange)->Unit(benchmark::kMicrosecond);
+
+void BM_DStarLiteAfresh(benchmark::State& state) {
+  DStarLite d(0.0);  // every change restarts: the fresh search and its per-call setup
+  after_change(state, d);
+  state.counters["restarts"] = static_cast<double>(d.restarts());
+}
+BENCHMARK(BM_DStarLiteAfresh)->Unit(benchmark::kMicrosecond);
 
 // ---- SIPP against space-time A* on the paper's 200x200 configuration --------
 
