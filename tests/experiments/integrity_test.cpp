@@ -365,8 +365,10 @@ TEST(Outputs, AReaderHoldingALockDelaysTheRecorderButDoesNotStopIt) {
   sqlite3* reader = nullptr;
   ASSERT_EQ(sqlite3_open_v2(db.c_str(), &reader, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(reader, "BEGIN; SELECT COUNT(*) FROM sqlite_master;", nullptr, nullptr, nullptr), SQLITE_OK);
-  std::thread release([reader] {
+  std::chrono::steady_clock::time_point released;
+  std::thread release([reader, &released] {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    released = std::chrono::steady_clock::now();  // before the lock goes: nothing can be written earlier
     sqlite3_exec(reader, "COMMIT", nullptr, nullptr, nullptr);
   });
   foresight::experiments::RecordHeader header;
@@ -375,7 +377,6 @@ TEST(Outputs, AReaderHoldingALockDelaysTheRecorderButDoesNotStopIt) {
   header.methods = {"astar"};
   header.set_digest();
   std::string error;
-  const auto t0 = std::chrono::steady_clock::now();
   try {
     foresight::experiments::Recorder rec(db.string(), header, "test");
     foresight::experiments::TrialResult row;
@@ -384,11 +385,11 @@ TEST(Outputs, AReaderHoldingALockDelaysTheRecorderButDoesNotStopIt) {
   } catch (const std::exception& e) {
     error = e.what();
   }
-  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto stored = std::chrono::steady_clock::now();
   release.join();
   sqlite3_close(reader);
   EXPECT_EQ(error, "");
-  EXPECT_GE(waited, 0.4);  // it did wait for the reader
+  EXPECT_GT(stored, released);  // it waited for the reader
   EXPECT_EQ(count(db, "SELECT COUNT(*) FROM trials"), 1);
 }
 
