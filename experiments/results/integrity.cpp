@@ -43,9 +43,8 @@ struct Query {
 }
 
 void open_read_only(Conn& c, const std::string& path) {
-  const int rc = sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr);
+  const int rc = sqlite::open_connection(path, SQLITE_OPEN_READONLY, &c.db);
   if (rc != SQLITE_OK) read_failure(c.db, rc, path, "cannot open the results database");
-  sqlite3_busy_timeout(c.db, sqlite::kBusyTimeoutMs);
 }
 
 // An integer that SQLite printed as text; anything else means a damaged table.
@@ -150,7 +149,7 @@ void sqlite_failure(sqlite3* db, int rc, const std::string& path, const std::str
 
 bool is_empty_database(const std::string& path) {
   Conn c;
-  if (sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return false;
+  if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &c.db) != SQLITE_OK) return false;
   Query q;
   if (sqlite3_prepare_v2(c.db, "SELECT COUNT(*) FROM sqlite_master", -1, &q.st, nullptr) != SQLITE_OK) return false;
   return sqlite3_step(q.st) == SQLITE_ROW && sqlite3_column_int64(q.st, 0) == 0;
@@ -158,7 +157,7 @@ bool is_empty_database(const std::string& path) {
 
 long long count_result_rows(const std::string& path) {
   Conn c;
-  if (sqlite3_open_v2(path.c_str(), &c.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return 0;
+  if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &c.db) != SQLITE_OK) return 0;
   long long n = 0;
   for (const char* t : {"trials", "tracking_runs", "pedestrian_scores"}) {
     if (!has_table(c.db, t)) continue;
@@ -179,12 +178,12 @@ long long count_result_rows(const std::string& path) {
 void recover_if_needed(const std::string& path) {
   {
     Conn probe;
-    if (sqlite3_open_v2(path.c_str(), &probe.db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return;
+    if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &probe.db) != SQLITE_OK) return;
     const int rc = sqlite3_exec(probe.db, "SELECT COUNT(*) FROM sqlite_master", nullptr, nullptr, nullptr);
     if ((rc & 0xff) != SQLITE_READONLY) return;
   }
   Conn writer;
-  if (sqlite3_open_v2(path.c_str(), &writer.db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) return;
+  if (sqlite::open_connection(path, SQLITE_OPEN_READWRITE, &writer.db) != SQLITE_OK) return;
   (void)sqlite3_exec(writer.db, "SELECT COUNT(*) FROM sqlite_master", nullptr, nullptr, nullptr);
 }
 

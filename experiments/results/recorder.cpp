@@ -97,7 +97,7 @@ Recorder::Recorder(const std::string& path, const ExperimentSpec& spec, const st
 
 Recorder::Recorder(const std::string& path, Append) : path_(path) {
   (void)read_recorded_run(path);  // a foresight database, or an InputError naming it
-  if (const int rc = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, nullptr);
+  if (const int rc = sqlite::open_connection(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX, &db_);
       rc != SQLITE_OK) {
     sqlite3* db = db_;
     db_ = nullptr;
@@ -108,7 +108,6 @@ Recorder::Recorder(const std::string& path, Append) : path_(path) {
       throw;
     }
   }
-  sqlite3_busy_timeout(db_, sqlite::kBusyTimeoutMs);
   try {
     exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
     prepare_inserts();
@@ -144,8 +143,8 @@ void Recorder::prepare_inserts() {
 }
 
 Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std::string& command) : path_(path) {
-  if (const int rc = sqlite3_open_v2(path.c_str(), &db_,
-                                     SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, nullptr);
+  if (const int rc = sqlite::open_connection(
+          path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX, &db_);
       rc != SQLITE_OK) {
     sqlite3* db = db_;
     db_ = nullptr;
@@ -156,7 +155,6 @@ Recorder::Recorder(const std::string& path, const RecordHeader& spec, const std:
       throw;
     }
   }
-  sqlite3_busy_timeout(db_, sqlite::kBusyTimeoutMs);
   try {
     // The PRAGMAs first (they cannot run inside a transaction), then the tables
     // and the description in one transaction: a crash leaves all or nothing.
@@ -350,7 +348,7 @@ void Recorder::add(const TrackingRun& r) {
 RecordedRun read_recorded_run(const std::string& path) {
   check_integrity(path);  // a damaged page, a key twice, a row outside the plan: exit 2, never a summary
   sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+  if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &db) != SQLITE_OK) {
     sqlite3_close(db);
     throw InputError(path, "cannot open the results database");
   }
@@ -393,7 +391,7 @@ RecordedRun read_recorded_run(const std::string& path) {
 
 std::vector<TrialResult> read_trials(const std::string& path) {
   sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+  if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &db) != SQLITE_OK) {
     sqlite3_close(db);
     throw InputError(path, "cannot open the results database");
   }
@@ -457,7 +455,7 @@ std::vector<TrialResult> read_trials(const std::string& path) {
 
 ExperimentSpec load_recorded_experiment(const std::string& path, const Plugins& plugins) {
   sqlite3* db = nullptr;
-  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+  if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &db) != SQLITE_OK) {
     sqlite3_close(db);
     throw InputError(path, "cannot open the results database");
   }

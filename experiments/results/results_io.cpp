@@ -34,13 +34,12 @@ struct Db {
   sqlite3* db = nullptr;
   std::string path;
   Db(const std::string& p, int flags) : path(p) {
-    if (sqlite3_open_v2(p.c_str(), &db, flags, nullptr) != SQLITE_OK) {
+    if (sqlite::open_connection(p, flags, &db) != SQLITE_OK) {
       const std::string msg = db ? sqlite3_errmsg(db) : "cannot open";
       sqlite3_close(db);
       db = nullptr;
       throw InputError(p, "cannot open: " + msg);
     }
-    sqlite3_busy_timeout(db, sqlite::kBusyTimeoutMs);
   }
   ~Db() { sqlite3_close(db); }
   Db(const Db&) = delete;

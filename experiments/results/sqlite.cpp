@@ -67,19 +67,24 @@ int Statement::columns() const { return sqlite3_column_count(st_); }
 std::string Statement::column_name(int c) const { return sqlite3_column_name(st_, c); }
 int Statement::column_type(int c) const { return sqlite3_column_type(st_, c); }
 
+int open_connection(const std::string& path, int flags, sqlite3** db) {
+  const int rc = sqlite3_open_v2(path.c_str(), db, flags, nullptr);
+  if (rc == SQLITE_OK) sqlite3_busy_timeout(*db, kBusyTimeoutMs);
+  return rc;
+}
+
 Database::Database(const std::string& path, Mode mode, const std::string& failure, bool with_reason)
     : path_(path) {
   int flags = mode == Mode::read_only    ? SQLITE_OPEN_READONLY
               : mode == Mode::read_write ? SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX
                                          : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX;
   flags |= SQLITE_OPEN_URI;  // "file:" URIs here and in ATTACH (merge attaches its inputs read-only)
-  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
+  if (open_connection(path, flags, &db_) != SQLITE_OK) {
     const std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
     sqlite3_close(db_);
     db_ = nullptr;
     throw InputError(path, with_reason ? failure + ": " + msg : failure);
   }
-  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
 }
 
 Database::~Database() { sqlite3_close(db_); }

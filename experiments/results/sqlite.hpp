@@ -25,6 +25,12 @@ namespace foresight::experiments::sqlite {
 /// must then delay the run, never end it.
 inline constexpr int kBusyTimeoutMs = 10000;
 
+/// sqlite3_open_v2(path, db, flags) for a results database; an opened
+/// connection waits kBusyTimeoutMs for a lock. Returns SQLite's code (*db is
+/// set, as by sqlite3_open_v2, even on failure: close it). Every connection
+/// the project opens goes through here.
+int open_connection(const std::string& path, int flags, sqlite3** db);
+
 /// `name` as an SQL identifier: in double quotes, inner quotes doubled.
 inline std::string quote_id(const std::string& name) {
   std::string q = "\"";

@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/input.hpp"
 #include "experiments/results/recorder.hpp"
+#include "experiments/results/sqlite.hpp"
 #include "experiments/results/results_io.hpp"
 
 namespace foresight::experiments {
@@ -21,7 +22,7 @@ namespace {
 class Reader {
  public:
   explicit Reader(const std::string& path) : path_(path) {
-    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    if (sqlite::open_connection(path, SQLITE_OPEN_READONLY, &db_) != SQLITE_OK) {
       sqlite3_close(db_);
       throw InputError(path, "cannot open the results database");
     }
