@@ -310,7 +310,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   // f by at most 2 sqrt 2 (consistent heuristic), and the popped entry's key
   // is at most cur_, so listed keys stay in (cur_, cur_ + kBuckets).
   // The heap thus holds one bucket (f within 1 / kKeyScale) and stays small.
-  auto push = [&](const Entry8& en) {
+  // Inlined into each of the eight moves below (GCC made it a call: about 3 %
+  // of the scenario queries' time).
+  auto push = [&](const Entry8& en) __attribute__((always_inline)) {
     if (stack_.empty() || before(en, stack_.back())) {
       stack_.push_back(en);
       return;
@@ -431,26 +433,38 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
                      (up & !layer[iu]) << 3 | (sr & sd & !layer[idr]) << 4 |
                      (sl & sd & !layer[idl]) << 5 | (sl & su & !layer[iul]) << 6 |
                      (sr & su & !layer[iur]) << 7;
-    while (moves != 0) {  // in direction order, as the ties need
-      const int m = __builtin_ctz(moves);
-      moves &= moves - 1;
-      const int nx = x + kDx[m], ny = y + kDy[m];
-      const int ni = i + kDy[m] * w + kDx[m];
-      const int slot = slot_of(nx, ny);
+    // The moves in direction order, as the ties need, each with its offsets
+    // as constants. Inside the tile the target's slot is this cell's plus a
+    // constant and its block is this cell's.
+    const int cslot = slot_of(x, y);
+    auto relax = [&]<int m>() {
+      if (!(moves & (1u << m))) return;
+      constexpr int ddx = kDx[m], ddy = kDy[m];
+      const int nx = x + ddx, ny = y + ddy;
       const std::uint64_t ng = gp + (m < 4 ? kStraight : kDiagonal);
       const double g = value(ng);
       Block* b = cb;
+      int slot = cslot + ddy * kTile + ddx;
       if (!inner) {
         const std::uint32_t t = tile_of(nx, ny);
+        slot = slot_of(nx, ny);
         b = find(t);
         if (!b) b = take_block(t, gen);  // a new block: the cell is unseen, so it is written
       }
-      if (g >= value(b->g[slot])) continue;  // equal pairs give equal values; kUnseen is above all
+      if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;
       b->dir[slot] = static_cast<std::uint8_t>(m);
-      push({value(ng + h_of(nx, ny)), g, static_cast<std::uint64_t>(ni)});
+      push({value(ng + h_of(nx, ny)), g, static_cast<std::uint64_t>(i + ddy * w + ddx)});
       ++generated;
-    }
+    };
+    relax.template operator()<0>();
+    relax.template operator()<1>();
+    relax.template operator()<2>();
+    relax.template operator()<3>();
+    relax.template operator()<4>();
+    relax.template operator()<5>();
+    relax.template operator()<6>();
+    relax.template operator()<7>();
   }
   return done(PlanStatus::no_path);
 }
