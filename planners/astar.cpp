@@ -414,25 +414,32 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     ++expansions;
 
     const int depth = static_cast<int>((gp >> 32) + (gp & kLow32)) + 1;
-    const bool right = x + 1 < w, left = x > 0, down = y + 1 < hgt, up = y > 0;
     // Inside its tile (not on the tile's rim), all 8 neighbours are in the cell's block.
     const bool inner = static_cast<unsigned>((x & (kTile - 1)) - 1) < kTile - 2 &&
                        static_cast<unsigned>((y & (kTile - 1)) - 1) < kTile - 2;
     // The moves allowed, as a mask built without branches: on the grid, the
     // target free in the arrival layer, and for a diagonal both orthogonal
     // neighbours free of static cells. Reads off the grid go to cell i itself
-    // (their bit is masked off anyway).
+    // (their bit is masked off anyway). Off the map's border (nearly every
+    // expansion) the bounds are constants.
     const std::uint8_t* const layer = risk.layer(depth);
-    const int ir = right ? i + 1 : i, il = left ? i - 1 : i;
-    const int id = down ? i + w : i, iu = up ? i - w : i;
-    const unsigned sr = right & !stat[ir], sd = down & !stat[id], sl = left & !stat[il],
-                   su = up & !stat[iu];
-    const int idr = right && down ? i + w + 1 : i, idl = left && down ? i + w - 1 : i;
-    const int iul = left && up ? i - w - 1 : i, iur = right && up ? i - w + 1 : i;
-    unsigned moves = (right & !layer[ir]) | (down & !layer[id]) << 1 | (left & !layer[il]) << 2 |
-                     (up & !layer[iu]) << 3 | (sr & sd & !layer[idr]) << 4 |
-                     (sl & sd & !layer[idl]) << 5 | (sl & su & !layer[iul]) << 6 |
-                     (sr & su & !layer[iur]) << 7;
+    auto allowed = [&]<bool kInterior>() {
+      const bool right = kInterior || x + 1 < w, left = kInterior || x > 0;
+      const bool down = kInterior || y + 1 < hgt, up = kInterior || y > 0;
+      const int ir = right ? i + 1 : i, il = left ? i - 1 : i;
+      const int id = down ? i + w : i, iu = up ? i - w : i;
+      const unsigned sr = right & !stat[ir], sd = down & !stat[id], sl = left & !stat[il],
+                     su = up & !stat[iu];
+      const int idr = right && down ? i + w + 1 : i, idl = left && down ? i + w - 1 : i;
+      const int iul = left && up ? i - w - 1 : i, iur = right && up ? i - w + 1 : i;
+      return (right & !layer[ir]) | (down & !layer[id]) << 1 | (left & !layer[il]) << 2 |
+             (up & !layer[iu]) << 3 | (sr & sd & !layer[idr]) << 4 | (sl & sd & !layer[idl]) << 5 |
+             (sl & su & !layer[iul]) << 6 | (sr & su & !layer[iur]) << 7;
+    };
+    const bool interior = static_cast<unsigned>(x - 1) < static_cast<unsigned>(w - 2) &&
+                          static_cast<unsigned>(y - 1) < static_cast<unsigned>(hgt - 2);
+    const unsigned moves =
+        interior ? allowed.template operator()<true>() : allowed.template operator()<false>();
     // The moves in direction order, as the ties need, each with its offsets
     // as constants. Inside the tile the target's slot is this cell's plus a
     // constant and its block is this cell's.
