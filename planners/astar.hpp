@@ -78,6 +78,7 @@
 // nothing (the result's path reuses its capacity).
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -113,10 +114,13 @@ class AStar final : public Planner {
     std::uint64_t index;
   };
   static bool before(const Entry8& a, const Entry8& b) {  // a is popped first
-    // Bitwise, not short-circuit: ties in f are common and their outcome is
-    // unpredictable, so this avoids branches (and their mispredictions).
-    const bool gt = (a.g > b.g) | ((a.g == b.g) & (a.index < b.index));
-    return (a.f < b.f) | ((a.f == b.f) & gt);
+    // Nonnegative doubles order as their bit patterns: (f, ~g) is one 128-bit
+    // integer key, compared without branches (ties in f are common and their
+    // outcome unpredictable) and without the NaN checks of double compares.
+    __extension__ using Key = unsigned __int128;
+    const Key ka = Key{std::bit_cast<std::uint64_t>(a.f)} << 64 | ~std::bit_cast<std::uint64_t>(a.g);
+    const Key kb = Key{std::bit_cast<std::uint64_t>(b.f)} << 64 | ~std::bit_cast<std::uint64_t>(b.g);
+    return (ka < kb) | ((ka == kb) & (a.index < b.index));
   }
 
   /// floor(index / width) for 0 <= index < cells, exact: (index * magic) >> shift.
