@@ -199,9 +199,15 @@ void AStar::sift_down(size_t i, const Entry8& e) {
     const size_t first = kArity * i + 1;
     if (first >= n) break;
     size_t c = first;
-    const size_t end = std::min(first + kArity, n);
-    for (size_t k = first + 1; k < end; ++k)
-      if (before(h[k], h[c])) c = k;
+    if (first + kArity <= n) {  // all four children: the smallest without branches
+      static_assert(kArity == 4);
+      const size_t a = first + before(h[first + 1], h[first]);
+      const size_t b = first + 2 + before(h[first + 3], h[first + 2]);
+      c = a ^ ((a ^ b) & (size_t{0} - before(h[b], h[a])));
+    } else {
+      for (size_t k = first + 1; k < n; ++k)
+        if (before(h[k], h[c])) c = k;
+    }
     if (!before(h[c], e)) break;
     h[i] = h[c];
     i = c;
