@@ -329,10 +329,10 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       return;
     }
     std::uint32_t& head = head_[key & (kBuckets - 1)];
-    const Listed8 l{en.f, en.g, en.index << 32 | head};
+    const Listed8 l{en, head};
     std::uint32_t slot = free_;
     if (slot != kNil) {
-      free_ = static_cast<std::uint32_t>(pool_[slot].link);
+      free_ = pool_[slot].next;
       pool_[slot] = l;
     } else {
       slot = static_cast<std::uint32_t>(pool_.size());
@@ -341,10 +341,17 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     head = slot;
     ++listed_;
   };
-  // The g of the cell of an entry (which has a block of this search), as a double.
-  auto g_of = [&](int index) {
+  auto h_of = [&](int x, int y) {  // octile distance to the goal as (straight, diagonal)
+    const int dx = std::abs(x - gx), dy = std::abs(y - gy);
+    const int lo = std::min(dx, dy), hi = std::max(dx, dy);
+    return (static_cast<std::uint64_t>(hi - lo) << 32) | static_cast<std::uint64_t>(lo);
+  };
+  // The f of the cell of an entry (which has a block of this search) with its
+  // current g. An entry is live when its f equals this, superseded when above:
+  // g only decreases, and different pairs give different values.
+  auto f_of = [&](int index) {
     const int y = row_of_(index), x = index - y * w;
-    return value(table[tile_of(x, y)]->g[slot_of(x, y)]);
+    return value(table[tile_of(x, y)]->g[slot_of(x, y)] + h_of(x, y));
   };
   // Moves the next non-empty list's live entries into the (empty) heap.
   auto refill = [&]() {
@@ -352,10 +359,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       std::uint32_t& head = head_[++cur_ & (kBuckets - 1)];
       for (std::uint32_t slot = head; slot != kNil;) {
         Listed8& l = pool_[slot];
-        const auto next = static_cast<std::uint32_t>(l.link);
-        const Entry8 en{l.f, l.g, l.link >> 32};
-        if (en.g == g_of(static_cast<int>(en.index))) heap_push(en);  // else superseded
-        l.link = (l.link & ~kLow32) | free_;
+        const std::uint32_t next = l.next;
+        if (l.entry.f == f_of(static_cast<int>(l.entry.index()))) heap_push(l.entry);  // else superseded
+        l.next = free_;
         free_ = slot;
         --listed_;
         slot = next;
@@ -363,14 +369,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       head = kNil;
     }
   };
-  auto h_of = [&](int x, int y) {  // octile distance to the goal as (straight, diagonal)
-    const int dx = std::abs(x - gx), dy = std::abs(y - gy);
-    const int lo = std::min(dx, dy), hi = std::max(dx, dy);
-    return (static_cast<std::uint64_t>(hi - lo) << 32) | static_cast<std::uint64_t>(lo);
-  };
   const double f0 = value(h_of(req.start.x, req.start.y));
   cur_ = key_of(f0);
-  push({f0, 0.0, static_cast<std::uint64_t>(s)});
+  push({f0, tie_of(0.0, static_cast<std::uint32_t>(s))});
   const RowOf row_of = row_of_;
   const long long max_exp = limit.max_expansions;
   const bool timed_limit = limit.max_time_ms > 0.0;
@@ -395,11 +396,11 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     } else {
       e = heap_pop();
     }
-    const int i = static_cast<int>(e.index);
+    const int i = static_cast<int>(e.index());
     const int y = row_of(i), x = i - y * w;
     Block* const cb = table[tile_of(x, y)];  // an entry's cell has a block of this search
     const std::uint64_t gp = cb->g[slot_of(x, y)];
-    if (e.g > value(gp)) continue;  // stale: the cell was reached more cheaply since
+    if (e.f > value(gp + h_of(x, y))) continue;  // stale: the cell was reached more cheaply since
     if (i == goal) {
       const auto depth = static_cast<int>((gp >> 32) + (gp & kLow32));
       out.path.resize(static_cast<size_t>(depth) + 1);
@@ -467,7 +468,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;
       b->dir[slot] = static_cast<std::uint8_t>(m);
-      push({value(ng + h_of(nx, ny)), g, static_cast<std::uint64_t>(i + ddy * w + ddx)});
+      push({value(ng + h_of(nx, ny)), tie_of(g, static_cast<std::uint32_t>(i + ddy * w + ddx))});
       ++generated;
     };
     relax.template operator()<0>();

@@ -8,6 +8,10 @@
 // map (its cost equals Dijkstra's). Open entries are popped in the order
 // (f ascending, g descending, cell index ascending): ties in f go to the
 // deeper node, then to the smaller index, so the search is deterministic.
+// (8-connected, the g of that order is rounded to single precision: exact for
+// paths of fewer than 1200 straight and 1200 diagonal moves, where distinct g
+// differ by more than a float's resolution; beyond, two entries with equal f
+// and g within that resolution go by index.)
 //
 // Time: a successor reached after d moves is rejected when the RiskMap's
 // layer d blocks it (risk.blocked(index, d), per successor); with one layer
@@ -48,8 +52,9 @@
 // else into the heap; a pop takes the better of the top and the heap's root,
 // so the order is exactly that of one priority queue. Along ties in f the
 // node expanded next is mostly the one just pushed, which then never enters
-// the heap. Deletion is lazy: an entry whose g is above its cell's is
-// skipped on pop. Behind the heap sits a bucket queue keyed on floor(f *
+// the heap. An entry is 16 bytes (f; g as a float and the cell's index in
+// one word), and the order is one 128-bit integer comparison. Deletion is
+// lazy: an entry whose f is above its cell's current f is skipped on pop. Behind the heap sits a bucket queue keyed on floor(f *
 // kKeyScale): an entry for the heap with a key above the heap's key waits
 // unsorted in its key's list, and a list moves into the heap when the heap
 // runs dry. The key is monotone in f, so this keeps the exact (f, g, index)
@@ -78,6 +83,7 @@
 // nothing (the result's path reuses its capacity).
 #pragma once
 
+#include <bit>
 #include <bit>
 #include <cstdint>
 #include <memory>
@@ -108,19 +114,23 @@ class AStar final : public Planner {
   // compiler reload them after every store of the inner loop.
   // 4-connected: tag << 32 | g, g being the number of moves (the arrival depth).
   using Node4 = std::uint64_t;
+  // An 8-connected open entry, 16 bytes: f, and one word holding g in single
+  // precision (for the order of ties in f only) and the cell's index.
   struct Entry8 {
     double f;
-    double g;
-    std::uint64_t index;
+    std::uint64_t tie;  // ~bits(float(g)) << 32 | index: ascending = g descending, then index
+    std::uint32_t index() const { return static_cast<std::uint32_t>(tie); }
   };
+  static std::uint64_t tie_of(double g, std::uint32_t index) {
+    return std::uint64_t{~std::bit_cast<std::uint32_t>(static_cast<float>(g))} << 32 | index;
+  }
   static bool before(const Entry8& a, const Entry8& b) {  // a is popped first
-    // Nonnegative doubles order as their bit patterns: (f, ~g) is one 128-bit
-    // integer key, compared without branches (ties in f are common and their
-    // outcome unpredictable) and without the NaN checks of double compares.
+    // Nonnegative doubles and floats order as their bit patterns: (f, tie) is
+    // one 128-bit integer key, compared without branches (ties in f are
+    // common and their outcome unpredictable) and without NaN checks.
     __extension__ using Key = unsigned __int128;
-    const Key ka = Key{std::bit_cast<std::uint64_t>(a.f)} << 64 | ~std::bit_cast<std::uint64_t>(a.g);
-    const Key kb = Key{std::bit_cast<std::uint64_t>(b.f)} << 64 | ~std::bit_cast<std::uint64_t>(b.g);
-    return (ka < kb) | ((ka == kb) & (a.index < b.index));
+    return (Key{std::bit_cast<std::uint64_t>(a.f)} << 64 | a.tie) <
+           (Key{std::bit_cast<std::uint64_t>(b.f)} << 64 | b.tie);
   }
 
   /// floor(index / width) for 0 <= index < cells, exact: (index * magic) >> shift.
@@ -171,9 +181,8 @@ class AStar final : public Planner {
 
   // 8-connected bucket lists: entry of a singly linked list (pool slot).
   struct Listed8 {
-    double f;
-    double g;
-    std::uint64_t link;  // index << 32 | next slot
+    Entry8 entry;
+    std::uint32_t next;  // slot
   };
   static constexpr std::uint32_t kNil = 0xFFFFFFFFu;
   static constexpr double kKeyScale = 64.0;  // buckets per unit of f
