@@ -451,12 +451,15 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     // as constants. Inside the tile the target's slot is this cell's plus a
     // constant and its block is this cell's.
     const int cslot = slot_of(x, y);
+    // The two g a successor can get, as pairs and values.
+    const std::uint64_t ng_straight = gp + kStraight, ng_diagonal = gp + kDiagonal;
+    const double g_straight = value(ng_straight), g_diagonal = value(ng_diagonal);
     auto relax = [&]<int m>() {
       if (!(moves & (1u << m))) return;
       constexpr int ddx = kDx[m], ddy = kDy[m];
       const int nx = x + ddx, ny = y + ddy;
-      const std::uint64_t ng = gp + (m < 4 ? kStraight : kDiagonal);
-      const double g = value(ng);
+      const std::uint64_t ng = m < 4 ? ng_straight : ng_diagonal;
+      const double g = m < 4 ? g_straight : g_diagonal;
       Block* b = cb;
       int slot = cslot + ddy * kTile + ddx;
       if (!inner) {
