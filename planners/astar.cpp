@@ -229,6 +229,7 @@ AStar::Block* AStar::take_block(std::uint32_t tile, std::uint32_t gen) {
   b->gen = gen;
   b->tile = tile;
   std::fill(std::begin(b->g), std::end(b->g), kUnseen);
+  std::fill(std::begin(b->dir), std::end(b->dir), std::uint8_t{0});  // not closed
   table_[tile] = b;
   return b;
 }
@@ -400,7 +401,11 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     const int y = row_of(i), x = i - y * w;
     Block* const cb = table[tile_of(x, y)];  // an entry's cell has a block of this search
     const std::uint64_t gp = cb->g[slot_of(x, y)];
-    if (e.f > value(gp + h_of(x, y))) continue;  // stale: the cell was reached more cheaply since
+    // Stale: the cell was reached more cheaply since, by an entry of smaller
+    // f, which was popped first and expanded the cell.
+    std::uint8_t& state = cb->dir[slot_of(x, y)];
+    if (state & kClosed8) continue;
+    state |= kClosed8;
     if (i == goal) {
       const auto depth = static_cast<int>((gp >> 32) + (gp & kLow32));
       out.path.resize(static_cast<size_t>(depth) + 1);
@@ -408,7 +413,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       for (int k = depth;; --k) {
         out.path[static_cast<size_t>(k)] = {{cx, cy}, req.t0 + k};
         if (k == 0) break;
-        const int d = table[tile_of(cx, cy)]->dir[slot_of(cx, cy)];
+        const int d = table[tile_of(cx, cy)]->dir[slot_of(cx, cy)] & 7;
         cx -= kDx[d];
         cy -= kDy[d];
       }

@@ -44,8 +44,8 @@
 // above that rounding for paths of fewer than about 10^7 moves, so the order
 // is the exact one. Ties in f are therefore exact ties (summing 1 and sqrt 2
 // along a path in double precision made equal costs differ in the last bits).
-// With exact consistent costs a closed cell can never be improved: no closed
-// bit is needed, and the arrival depth is a + b.
+// With exact consistent costs a closed cell can never be improved, and the
+// arrival depth is a + b.
 //
 // 8-connected open list: a 4-ary heap plus a stack kept sorted in pop order.
 // A pushed entry goes onto the stack when it comes before the stack's top,
@@ -54,10 +54,12 @@
 // node expanded next is mostly the one just pushed, which then never enters
 // the heap. An entry is 16 bytes (f; g as a float and the cell's index in
 // one word), and the order is one 128-bit integer comparison. Deletion is
-// lazy: an entry whose f is above its cell's current f is skipped on pop. Behind the heap sits a bucket queue keyed on floor(f *
-// kKeyScale): an entry for the heap with a key above the heap's key waits
-// unsorted in its key's list, and a list moves into the heap when the heap
-// runs dry. The key is monotone in f, so this keeps the exact (f, g, index)
+// lazy: a cell's entry superseded by a cheaper one has a larger f, so the
+// cheaper one is popped first and expands the cell; the superseded one then
+// finds the cell's closed bit set and is skipped. Behind the heap sits a
+// bucket queue keyed on floor(f * kKeyScale): an entry for the heap with a
+// key above the heap's key waits unsorted in its key's list, and a list
+// moves into the heap when the heap runs dry. The key is monotone in f, so this keeps the exact (f, g, index)
 // order; the heap holds one bucket instead of the whole frontier.
 //
 // 8-connected memory grows with the search, not with the map: the grid is cut
@@ -66,7 +68,8 @@
 // of its cells. A table of one pointer per tile (1/8 byte per map cell) finds
 // the block; a block belongs to the current search when its header carries
 // the search's generation and the tile's number, so nothing is cleared
-// between calls (a new block fills its 64 g with "unseen"). The pool and the
+// between calls (a new block fills its 64 g with "unseen" and clears its 64
+// directions and closed bits). The pool and the
 // open lists keep their size for the next call. memory() reports the bytes
 // and the cells the last 8-connected search touched.
 //
@@ -161,11 +164,12 @@ class AStar final : public Planner {
   static constexpr int kTile = 1 << kTileBits;
   static constexpr int kBlockCells = kTile * kTile;
   static constexpr std::uint64_t kUnseen = ~std::uint64_t{0};  // g of a cell not reached yet
+  static constexpr std::uint8_t kClosed8 = 8;  // in Block::dir: the cell was expanded
   struct Block {
     std::uint32_t gen;   // search that owns the block
     std::uint32_t tile;  // tile it holds
     std::uint64_t g[kBlockCells];   // straight << 32 | diagonal moves; kUnseen
-    std::uint8_t dir[kBlockCells];  // direction of the move from the parent
+    std::uint8_t dir[kBlockCells];  // direction of the move from the parent | kClosed8 once expanded
   };
   static constexpr size_t kChunkBlocks = 32;  // blocks allocated at a time
   Block* take_block(std::uint32_t tile, std::uint32_t gen);  // a fresh block for `tile`
