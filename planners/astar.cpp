@@ -473,6 +473,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
         b = find(t);
         if (!b) b = take_block(t, gen);  // a new block: the cell is unseen, so it is written
       }
+      if (b->dir[slot] & kClosed8) return;  // expanded: never improved (consistent costs)
       if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;
       b->dir[slot] = static_cast<std::uint8_t>(m);
