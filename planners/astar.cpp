@@ -347,12 +347,17 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     const int lo = std::min(dx, dy), hi = std::max(dx, dy);
     return (static_cast<std::uint64_t>(hi - lo) << 32) | static_cast<std::uint64_t>(lo);
   };
-  // The f of the cell of an entry (which has a block of this search) with its
-  // current g. An entry is live when its f equals this, superseded when above:
-  // g only decreases, and different pairs give different values.
-  auto f_of = [&](int index) {
+  // Whether an entry (whose cell has a block of this search) is its cell's
+  // current one: the cell not expanded yet and the entry's f that of the
+  // cell's g (a superseded entry's is above: g only decreases, and different
+  // pairs give different values).
+  auto live = [&](const Entry8& en) {
+    const int index = static_cast<int>(en.index());
     const int y = row_of_(index), x = index - y * w;
-    return value(table[tile_of(x, y)]->g[slot_of(x, y)] + h_of(x, y));
+    const Block* const b = table[tile_of(x, y)];
+    const int slot = slot_of(x, y);
+    // An expanded cell's entries are all spent or superseded.
+    return !(b->dir[slot] & kClosed8) && en.f == value(b->g[slot] + h_of(x, y));
   };
   // Moves the next non-empty list's live entries into the (empty) heap.
   auto refill = [&]() {
@@ -361,7 +366,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       for (std::uint32_t slot = head; slot != kNil;) {
         Listed8& l = pool_[slot];
         const std::uint32_t next = l.next;
-        if (l.entry.f == f_of(static_cast<int>(l.entry.index()))) heap_push(l.entry);  // else superseded
+        if (live(l.entry)) heap_push(l.entry);  // else superseded
         l.next = free_;
         free_ = slot;
         --listed_;
