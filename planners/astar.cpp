@@ -296,7 +296,10 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
 
   const int gx = req.goal.x, gy = req.goal.y;
   const int s = grid.index(req.start), goal = grid.index(req.goal);
-  const std::uint8_t* stat = grid.data().data();
+  // With every layer equal to the static grid, layer 0 serves for the
+  // corners and for every arrival time (one array read, not two).
+  const bool static_only = risk.static_only();
+  const std::uint8_t* stat = static_only ? risk.layer(0) : grid.data().data();
   {
     Block* const b = take_block(tile_of(req.start.x, req.start.y), gen);
     b->g[slot_of(req.start.x, req.start.y)] = 0;
@@ -439,8 +442,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     // neighbours free of static cells. Reads off the grid go to cell i itself
     // (their bit is masked off anyway). Off the map's border (nearly every
     // expansion) the bounds are constants.
-    const std::uint8_t* const layer = risk.layer(depth);
-    auto allowed = [&]<bool kInterior>() {
+    const std::uint8_t* const layer = static_only ? stat : risk.layer(depth);
+    auto allowed = [&]<bool kInterior, bool kStatic>() {
+      const std::uint8_t* const layer_k = kStatic ? stat : layer;
       const bool right = kInterior || x + 1 < w, left = kInterior || x > 0;
       const bool down = kInterior || y + 1 < hgt, up = kInterior || y > 0;
       const int ir = right ? i + 1 : i, il = left ? i - 1 : i;
@@ -449,14 +453,17 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
                      su = up & !stat[iu];
       const int idr = right && down ? i + w + 1 : i, idl = left && down ? i + w - 1 : i;
       const int iul = left && up ? i - w - 1 : i, iur = right && up ? i - w + 1 : i;
-      return (right & !layer[ir]) | (down & !layer[id]) << 1 | (left & !layer[il]) << 2 |
-             (up & !layer[iu]) << 3 | (sr & sd & !layer[idr]) << 4 | (sl & sd & !layer[idl]) << 5 |
-             (sl & su & !layer[iul]) << 6 | (sr & su & !layer[iur]) << 7;
+      return (right & !layer_k[ir]) | (down & !layer_k[id]) << 1 | (left & !layer_k[il]) << 2 |
+             (up & !layer_k[iu]) << 3 | (sr & sd & !layer_k[idr]) << 4 | (sl & sd & !layer_k[idl]) << 5 |
+             (sl & su & !layer_k[iul]) << 6 | (sr & su & !layer_k[iur]) << 7;
     };
     const bool interior = static_cast<unsigned>(x - 1) < static_cast<unsigned>(w - 2) &&
                           static_cast<unsigned>(y - 1) < static_cast<unsigned>(hgt - 2);
     const unsigned moves =
-        interior ? allowed.template operator()<true>() : allowed.template operator()<false>();
+        static_only ? (interior ? allowed.template operator()<true, true>()
+                                : allowed.template operator()<false, true>())
+                    : (interior ? allowed.template operator()<true, false>()
+                                : allowed.template operator()<false, false>());
     // The moves in direction order, as the ties need, each with its offsets
     // as constants. Inside the tile the target's slot is this cell's plus a
     // constant and its block is this cell's.

@@ -176,6 +176,13 @@ class RiskMap {
   /// reset() grew. Planners that read every layer of a cell (SIPP's safe
   /// intervals) skip the reads outside it.
   const Box& dynamic_box(int k) const { return dirty_[static_cast<size_t>(k < last_ ? k : last_)]; }
+  /// True when every layer equals the static grid (every dynamic_box is
+  /// empty): a planner may then read one layer for all arrival times.
+  bool static_only() const {
+    for (const Box& b : dirty_)
+      if (!b.empty()) return false;
+    return true;
+  }
   /// Copies layer `from` (blocked bytes, and probabilities when on) onto layer `to`.
   void copy_layer(int from, int to);
 

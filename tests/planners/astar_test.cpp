@@ -173,24 +173,66 @@ TEST(AStar, Statuses) {
 }
 
 TEST(AStar, DynamicLayersBlockByArrivalDepth) {
-  // A corridor 1 x 6. An obstacle occupies cell 3 only at arrival depth 3.
-  Grid g(6, 1);
-  RiskMap risk;
-  risk.reset(g, 5);  // layers 0..4; 4 is the static-only layer beyond
-  risk.block(3, 3);
-  AStar a;
-  PlanResult r;
-  a.solve({{0, 0}, {5, 0}, 0}, risk, {}, r);
-  EXPECT_EQ(r.status, PlanStatus::no_path);  // A* does not wait
-  // Starting one cell later, cell 3 is reached at depth 2: free.
-  a.solve({{1, 0}, {5, 0}, 0}, risk, {}, r);
-  EXPECT_EQ(r.status, PlanStatus::found);
-  // A single untimed layer blocks at every depth.
-  RiskMap flat;
-  flat.reset(g, 1);
-  flat.block(4, 0);
-  a.solve({{0, 0}, {5, 0}, 0}, flat, {}, r);
-  EXPECT_EQ(r.status, PlanStatus::no_path);
+  for (const Connectivity c : {Connectivity::four, Connectivity::eight}) {
+    // A corridor 1 x 6. An obstacle occupies cell 3 only at arrival depth 3.
+    Grid g(6, 1, c);
+    RiskMap risk;
+    risk.reset(g, 5);  // layers 0..4; 4 is the static-only layer beyond
+    risk.block(3, 3);
+    AStar a;
+    PlanResult r;
+    a.solve({{0, 0}, {5, 0}, 0}, risk, {}, r);
+    EXPECT_EQ(r.status, PlanStatus::no_path);  // A* does not wait
+    // Starting one cell later, cell 3 is reached at depth 2: free.
+    a.solve({{1, 0}, {5, 0}, 0}, risk, {}, r);
+    EXPECT_EQ(r.status, PlanStatus::found);
+    // A single untimed layer blocks at every depth.
+    RiskMap flat;
+    flat.reset(g, 1);
+    flat.block(4, 0);
+    a.solve({{0, 0}, {5, 0}, 0}, flat, {}, r);
+    EXPECT_EQ(r.status, PlanStatus::no_path);
+  }
+}
+
+// With every layer equal to the static grid, the 8-connected search reads
+// one array for corners and arrivals (RiskMap::static_only()); the same
+// content marked as dynamic (a static wall blocked again in each layer) takes
+// the general path. Both must give the same search, move for move.
+TEST(AStar, StaticOnlyMapsSearchAsTheGeneralPath) {
+  Rng rng(11);
+  AStar a, b;
+  PlanResult ra, rb;
+  int compared = 0;
+  for (int k = 0; k < 40; ++k) {
+    Grid g = random_grid(rng, 40, 30, 0.3, Connectivity::eight);
+    g.set_blocked({0, 0}, false);
+    g.set_blocked({39, 29}, false);
+    const int layers = 1 + k % 3;
+    RiskMap plain, marked;
+    plain.reset(g, layers);
+    marked.reset(g, layers);
+    int wall = -1;
+    for (int i = 0; i < g.size() && wall < 0; ++i)
+      if (g.blocked(i)) wall = i;
+    ASSERT_GE(wall, 0);
+    for (int l = 0; l < layers; ++l) marked.block(wall, l);
+    ASSERT_TRUE(plain.static_only());
+    ASSERT_FALSE(marked.static_only());
+    a.solve({{0, 0}, {39, 29}, 0}, plain, {}, ra);
+    b.solve({{0, 0}, {39, 29}, 0}, marked, {}, rb);
+    ASSERT_EQ(ra.status, rb.status);
+    EXPECT_EQ(ra.stats.expansions, rb.stats.expansions);
+    EXPECT_EQ(ra.stats.generated, rb.stats.generated);
+    ASSERT_EQ(ra.path.size(), rb.path.size());
+    for (size_t i = 0; i < ra.path.size(); ++i) EXPECT_EQ(ra.path[i].cell, rb.path[i].cell);
+    if (ra.status == PlanStatus::found) {
+      EXPECT_EQ(ra.cost, rb.cost);
+      EXPECT_NEAR(ra.cost, dijkstra(g, {0, 0}, {39, 29}), 1e-9);
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 10);  // enough of the maps have a path
 }
 
 TEST(AStar, ReusedMemoryGivesTheSameAnswers) {

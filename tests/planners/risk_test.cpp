@@ -57,6 +57,28 @@ TEST(RiskMap, GateCoversCellsInsideTheEllipse) {
   EXPECT_EQ(blocked_in(r, 0), 9);
 }
 
+// static_only(): true after reset(), false once any layer holds a cell
+// beyond the static ones (or a copy of such a layer), true again after reset().
+TEST(RiskMap, StaticOnlyUntilALayerChanges) {
+  Grid g(10, 10);
+  g.set_blocked({2, 2}, true);
+  RiskMap m;
+  m.reset(g, 3);
+  EXPECT_TRUE(m.static_only());
+  m.block(g.index(5, 5), 2);
+  EXPECT_FALSE(m.static_only());
+  m.reset(g, 3);
+  EXPECT_TRUE(m.static_only());
+  EXPECT_FALSE(m.blocked(g.index(5, 5), 2));
+  m.block_gate(Vec2(4, 4), Mat2::Identity(), chi2_quantile(0.95, 2), 3, 0, 1);
+  EXPECT_FALSE(m.static_only());
+  m.reset(g, 3);
+  m.block(g.index(6, 6), 1);
+  m.copy_layer(1, 0);
+  EXPECT_FALSE(m.dynamic_box(0).empty());
+  EXPECT_FALSE(m.static_only());
+}
+
 TEST(RiskMap, RowRunsEqualTheCellByCellTest) {
   // The row-run fill against the definition, on seeded random gates.
   Grid g(40, 30);
