@@ -270,17 +270,14 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   if (table_.empty()) {
     tiles_w_ = tw;
     table_.assign(static_cast<size_t>(tw) * static_cast<size_t>((hgt + kTile - 1) >> kTileBits),
-                  nullptr);
+                  &no_block_);
   }
   const std::uint32_t gen = next_generation();
   gen8_ = gen;
   used_ = 0;
+  // Per tile its block, or no_block_; a block is this search's when its
+  // generation and tile match.
   Block** const table = table_.data();
-  // The block of tile t when this search owns one, else nullptr.
-  auto find = [&](std::uint32_t t) -> Block* {
-    Block* const b = table[t];
-    return b && b->gen == gen && b->tile == t ? b : nullptr;
-  };
   auto tile_of = [&](int x, int y) {
     return static_cast<std::uint32_t>((y >> kTileBits) * tw + (x >> kTileBits));
   };
@@ -434,9 +431,6 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     ++expansions;
 
     const int depth = static_cast<int>((gp >> 32) + (gp & kLow32)) + 1;
-    // Inside its tile (not on the tile's rim), all 8 neighbours are in the cell's block.
-    const bool inner = static_cast<unsigned>((x & (kTile - 1)) - 1) < kTile - 2 &&
-                       static_cast<unsigned>((y & (kTile - 1)) - 1) < kTile - 2;
     // The moves allowed, as a mask built without branches: on the grid, the
     // target free in the arrival layer, and for a diagonal both orthogonal
     // neighbours free of static cells. Reads off the grid go to cell i itself
@@ -465,9 +459,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
                     : (interior ? allowed.template operator()<true, false>()
                                 : allowed.template operator()<false, false>());
     // The moves in direction order, as the ties need, each with its offsets
-    // as constants. Inside the tile the target's slot is this cell's plus a
-    // constant and its block is this cell's.
-    const int cslot = slot_of(x, y);
+    // as constants. Every move looks its target's block up in the table (a
+    // cell inside its tile finds its own block there): no branch on the
+    // tile's rim, which mispredicted often.
     // The two g a successor can get, as pairs and values.
     const std::uint64_t ng_straight = gp + kStraight, ng_diagonal = gp + kDiagonal;
     const double g_straight = value(ng_straight), g_diagonal = value(ng_diagonal);
@@ -477,14 +471,10 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       const int nx = x + ddx, ny = y + ddy;
       const std::uint64_t ng = m < 4 ? ng_straight : ng_diagonal;
       const double g = m < 4 ? g_straight : g_diagonal;
-      Block* b = cb;
-      int slot = cslot + ddy * kTile + ddx;
-      if (!inner) {
-        const std::uint32_t t = tile_of(nx, ny);
-        slot = slot_of(nx, ny);
-        b = find(t);
-        if (!b) b = take_block(t, gen);  // a new block: the cell is unseen, so it is written
-      }
+      const std::uint32_t t = tile_of(nx, ny);
+      const int slot = slot_of(nx, ny);
+      Block* b = table[t];
+      if (b->gen != gen || b->tile != t) b = take_block(t, gen);  // a new block: the cell is unseen
       if (b->dir[slot] & kClosed8) return;  // expanded: never improved (consistent costs)
       if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;

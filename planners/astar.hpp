@@ -66,11 +66,13 @@
 // into 8 x 8 tiles, and a tile gets a block (64 g pairs and 64 parent
 // directions, 584 bytes) from a pool the first time this search writes one
 // of its cells. A table of one pointer per tile (1/8 byte per map cell) finds
-// the block; a block belongs to the current search when its header carries
-// the search's generation and the tile's number, so nothing is cleared
-// between calls (a new block fills its 64 g with "unseen" and clears its 64
-// directions and closed bits). The pool and the
-// open lists keep their size for the next call. memory() reports the bytes
+// the block (every move looks its target up there, with no branch on the
+// tile's rim; a tile without a block points at an empty one of generation
+// 0); a block belongs to the current search when its header carries the
+// search's generation and the tile's number, so nothing is cleared between
+// calls (a new block fills its 64 g with "unseen" and clears its 64
+// directions and closed bits). The pool and the open lists keep their size
+// for the next call. memory() reports the bytes
 // and the cells the last 8-connected search touched.
 //
 // Risk cost: a RiskMap with a cost (RiskMap::has_cost(), the risk_cost
@@ -100,6 +102,9 @@ namespace foresight::planners {
 
 class AStar final : public Planner {
  public:
+  AStar() = default;
+  AStar(const AStar&) = delete;  // table_ points at this object's no_block_
+  AStar& operator=(const AStar&) = delete;
   PlannerCapabilities capabilities() const override {
     return {.timed = true, .reads_within_reach = true};
   }
@@ -200,6 +205,7 @@ class AStar final : public Planner {
   std::vector<std::uint64_t> level_, next_;  // 4-connected open lists
   int tiles_w_ = 0;  // tiles per row
   std::vector<Block*> table_;  // per tile: its block (valid when gen and tile match)
+  Block no_block_{};  // what table_ holds for a tile never given a block (generation 0)
   std::vector<std::unique_ptr<Block[]>> chunks_;  // the block pool, kChunkBlocks each
   size_t used_ = 0;  // blocks taken by the current search
   std::vector<Entry8> heap_;   // 8-connected open list: the heap
