@@ -448,8 +448,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       const int idr = right && down ? i + w + 1 : i, idl = left && down ? i + w - 1 : i;
       const int iul = left && up ? i - w - 1 : i, iur = right && up ? i - w + 1 : i;
       return (right & !layer_k[ir]) | (down & !layer_k[id]) << 1 | (left & !layer_k[il]) << 2 |
-             (up & !layer_k[iu]) << 3 | (sr & sd & !layer_k[idr]) << 4 | (sl & sd & !layer_k[idl]) << 5 |
-             (sl & su & !layer_k[iul]) << 6 | (sr & su & !layer_k[iur]) << 7;
+             (up & !layer_k[iu]) << 3 | (sr & sd & !layer_k[idr]) << 4 |
+             (sl & sd & !layer_k[idl]) << 5 | (sl & su & !layer_k[iul]) << 6 |
+             (sr & su & !layer_k[iur]) << 7;
     };
     const bool interior = static_cast<unsigned>(x - 1) < static_cast<unsigned>(w - 2) &&
                           static_cast<unsigned>(y - 1) < static_cast<unsigned>(hgt - 2);
@@ -458,13 +459,13 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
                                 : allowed.template operator()<false, true>())
                     : (interior ? allowed.template operator()<true, false>()
                                 : allowed.template operator()<false, false>());
+    // The two g a successor can get, as pairs and values.
+    const std::uint64_t ng_straight = gp + kStraight, ng_diagonal = gp + kDiagonal;
+    const double g_straight = value(ng_straight), g_diagonal = value(ng_diagonal);
     // The moves in direction order, as the ties need, each with its offsets
     // as constants. Every move looks its target's block up in the table (a
     // cell inside its tile finds its own block there): no branch on the
     // tile's rim, which mispredicted often.
-    // The two g a successor can get, as pairs and values.
-    const std::uint64_t ng_straight = gp + kStraight, ng_diagonal = gp + kDiagonal;
-    const double g_straight = value(ng_straight), g_diagonal = value(ng_diagonal);
     auto relax = [&]<int m>() {
       if (!(moves & (1u << m))) return;
       constexpr int ddx = kDx[m], ddy = kDy[m];

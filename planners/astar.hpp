@@ -59,8 +59,9 @@
 // finds the cell's closed bit set and is skipped. Behind the heap sits a
 // bucket queue keyed on floor(f * kKeyScale): an entry for the heap with a
 // key above the heap's key waits unsorted in its key's list, and a list
-// moves into the heap when the heap runs dry. The key is monotone in f, so this keeps the exact (f, g, index)
-// order; the heap holds one bucket instead of the whole frontier.
+// moves into the heap when the heap runs dry. The key is monotone in f, so
+// this keeps the exact (f, g, index) order; the heap holds one bucket
+// instead of the whole frontier.
 //
 // 8-connected memory grows with the search, not with the map: the grid is cut
 // into 8 x 8 tiles, and a tile gets a block (64 g pairs and 64 parent
@@ -72,8 +73,8 @@
 // search's generation and the tile's number, so nothing is cleared between
 // calls (a new block fills its 64 g with "unseen" and clears its 64
 // directions and closed bits). The pool and the open lists keep their size
-// for the next call. memory() reports the bytes
-// and the cells the last 8-connected search touched.
+// for the next call. memory() reports the bytes and the cells the last
+// 8-connected search touched.
 //
 // Risk cost: a RiskMap with a cost (RiskMap::has_cost(), the risk_cost
 // model) is searched by CostAStar instead (planners/cost_astar.hpp: the
@@ -88,7 +89,6 @@
 // nothing (the result's path reuses its capacity).
 #pragma once
 
-#include <bit>
 #include <bit>
 #include <cstdint>
 #include <memory>
@@ -174,7 +174,7 @@ class AStar final : public Planner {
     std::uint32_t gen;   // search that owns the block
     std::uint32_t tile;  // tile it holds
     std::uint64_t g[kBlockCells];   // straight << 32 | diagonal moves; kUnseen
-    std::uint8_t dir[kBlockCells];  // direction of the move from the parent | kClosed8 once expanded
+    std::uint8_t dir[kBlockCells];  // direction of the move from the parent, | kClosed8 if expanded
   };
   static constexpr size_t kChunkBlocks = 32;  // blocks allocated at a time
   Block* take_block(std::uint32_t tile, std::uint32_t gen);  // a fresh block for `tile`
