@@ -108,7 +108,7 @@ void Jps::prepare(const RiskMap& risk) {
   const auto first = static_cast<unsigned>(x + 64);
   size_t k = first >> 6;
   const unsigned s = first & 63;
-  std::uint64_t mask = s == 63 ? 0 : ~std::uint64_t{0} << (s + 1);
+  std::uint64_t mask = (~std::uint64_t{0} << s) << 1;  // the columns after x (none when s is 63)
   std::uint64_t cu = 0, cd = 0;
   for (;; ++k) {
     const std::uint64_t bw = r[k], uw = u[k], dw = d[k];
@@ -149,9 +149,19 @@ void Jps::prepare(const RiskMap& risk) {
 
 int Jps::jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const {
   const Bits& b = bits_[0];
+  // The step's three cells from the rows of y and y + dy, followed down the
+  // diagonal (no multiplication per step), tested without branches.
+  const std::ptrdiff_t down = dy * static_cast<std::ptrdiff_t>(b.stride);
+  const std::uint64_t* row = b.row(y);
+  auto bit = [](const std::uint64_t* r, int col) {
+    const auto c = static_cast<unsigned>(col + 64);
+    return static_cast<unsigned>(r[c >> 6] >> (c & 63)) & 1u;
+  };
   for (int steps = 1;; ++steps) {
     const int nx = x + dx, ny = y + dy;
-    if (b.blocked(nx, y) || b.blocked(x, ny) || b.blocked(nx, ny)) return 0;
+    const std::uint64_t* const next = row + down;
+    if (bit(row, nx) | bit(next, x) | bit(next, nx)) return 0;
+    row = next;
     x = nx;
     y = ny;
     if ((x == gx && y == gy) || jump_straight(x, y, dx, 0, gx, gy) > 0 ||
