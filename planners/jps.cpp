@@ -99,8 +99,8 @@ void Jps::prepare(const RiskMap& risk) {
 // a call: 2-6 % of the queries' time on AR0011SR and Berlin_1_256).
 [[gnu::always_inline]] inline int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
   const std::uint64_t* r = b.row(y);
-  const std::uint64_t* u = b.row(y - 1);
-  const std::uint64_t* d = b.row(y + 1);
+  const std::uint64_t* u = r - b.stride;
+  const std::uint64_t* d = r + b.stride;
   // Whole words from the one holding column x (bit = column + 64); the
   // columns up to x are masked off in the first. A forced neighbour is a
   // column free above (below) whose predecessor is blocked there: the
