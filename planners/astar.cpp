@@ -357,7 +357,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     const Block* const b = table[tile_of(x, y)];
     const int slot = slot_of(x, y);
     // An expanded cell's entries are all spent or superseded.
-    return !(b->dir[slot] & kClosed8) && en.f == value(b->g[slot] + h_of(x, y));
+    return !(b->dir[slot] & kClosed) && en.f == value(b->g[slot] + h_of(x, y));
   };
   // Moves the next non-empty list's live entries into the (empty) heap.
   auto refill = [&]() {
@@ -405,12 +405,12 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
     const int i = static_cast<int>(e.index());
     const int y = row_of(i), x = i - y * w;
     Block* const cb = table[tile_of(x, y)];  // an entry's cell has a block of this search
-    const std::uint64_t gp = cb->g[slot_of(x, y)];
+    const int cs = slot_of(x, y);
+    const std::uint64_t gp = cb->g[cs];
     // Stale: the cell was reached more cheaply since, by an entry of smaller
     // f, which was popped first and expanded the cell.
-    std::uint8_t& state = cb->dir[slot_of(x, y)];
-    if (state & kClosed8) continue;
-    state |= kClosed8;
+    if (cb->dir[cs] & kClosed) continue;
+    cb->dir[cs] |= kClosed;
     if (i == goal) {
       const auto depth = static_cast<int>((gp >> 32) + (gp & kLow32));
       out.path.resize(static_cast<size_t>(depth) + 1);
@@ -476,7 +476,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       const int slot = slot_of(nx, ny);
       Block* b = table[t];
       if (b->gen != gen || b->tile != t) b = take_block(t, gen);  // a new block: the cell is unseen
-      if (b->dir[slot] & kClosed8) return;  // expanded: never improved (consistent costs)
+      if (b->dir[slot] & kClosed) return;  // expanded: never improved (consistent costs)
       if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;
       b->dir[slot] = static_cast<std::uint8_t>(m);

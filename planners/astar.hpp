@@ -113,7 +113,9 @@ class AStar final : public Planner {
   void clear() override;
 
  private:
-  // tag = generation << 4 | closed << 3 | direction from the parent (0..7).
+  // The closed bit above the 3 bits of the direction from the parent (0..7),
+  // in both layouts: 4-connected tag = generation << 4 | closed << 3 |
+  // direction; 8-connected Block::dir = closed << 3 | direction.
   static constexpr std::uint32_t kClosed = 8;
   static constexpr std::uint32_t kMaxGeneration = (1u << 28) - 1;
 
@@ -169,12 +171,11 @@ class AStar final : public Planner {
   static constexpr int kTile = 1 << kTileBits;
   static constexpr int kBlockCells = kTile * kTile;
   static constexpr std::uint64_t kUnseen = ~std::uint64_t{0};  // g of a cell not reached yet
-  static constexpr std::uint8_t kClosed8 = 8;  // in Block::dir: the cell was expanded
   struct Block {
     std::uint32_t gen;   // search that owns the block
     std::uint32_t tile;  // tile it holds
     std::uint64_t g[kBlockCells];   // straight << 32 | diagonal moves; kUnseen
-    std::uint8_t dir[kBlockCells];  // direction of the move from the parent, | kClosed8 if expanded
+    std::uint8_t dir[kBlockCells];  // direction of the move from the parent, | kClosed if expanded
   };
   static constexpr size_t kChunkBlocks = 32;  // blocks allocated at a time
   Block* take_block(std::uint32_t tile, std::uint32_t gen);  // a fresh block for `tile`

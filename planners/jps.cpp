@@ -153,14 +153,10 @@ int Jps::jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const {
   // diagonal (no multiplication per step), tested without branches.
   const std::ptrdiff_t down = dy * static_cast<std::ptrdiff_t>(b.stride);
   const std::uint64_t* row = b.row(y);
-  auto bit = [](const std::uint64_t* r, int col) {
-    const auto c = static_cast<unsigned>(col + 64);
-    return static_cast<unsigned>(r[c >> 6] >> (c & 63)) & 1u;
-  };
   for (int steps = 1;; ++steps) {
     const int nx = x + dx, ny = y + dy;
     const std::uint64_t* const next = row + down;
-    if (bit(row, nx) | bit(next, x) | bit(next, nx)) return 0;
+    if (Bits::bit(row, nx) | Bits::bit(next, x) | Bits::bit(next, nx)) return 0;
     row = next;
     x = nx;
     y = ny;

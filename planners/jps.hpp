@@ -96,10 +96,12 @@ class Jps final : public Planner {
     const std::uint64_t* row(int y) const {
       return words.data() + static_cast<size_t>(y + 1) * static_cast<size_t>(stride);
     }
-    bool blocked(int x, int y) const {
+    /// The bit of column x in a row (from row()), 0 or 1.
+    static unsigned bit(const std::uint64_t* r, int x) {
       const auto b = static_cast<size_t>(x + 64);
-      return (row(y)[b >> 6] >> (b & 63)) & 1;
+      return static_cast<unsigned>(r[b >> 6] >> (b & 63)) & 1u;
     }
+    bool blocked(int x, int y) const { return bit(row(y), x) != 0; }
   };
   struct Node {
     double g;

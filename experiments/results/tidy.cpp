@@ -11,8 +11,8 @@
 #include "core/error.hpp"
 #include "core/input.hpp"
 #include "experiments/results/recorder.hpp"
-#include "experiments/results/sqlite.hpp"
 #include "experiments/results/results_io.hpp"
+#include "experiments/results/sqlite.hpp"
 
 namespace foresight::experiments {
 
