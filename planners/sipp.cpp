@@ -1,7 +1,7 @@
 #include "planners/sipp.hpp"
 
 #include <algorithm>
-#include <type_traits>
+#include <utility>
 
 #include "core/timer.hpp"
 
@@ -15,20 +15,19 @@ void Sipp::clear() {
   generation_ = 0;
 }
 
-std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y, int start) {
+std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y) {
   const auto c = static_cast<size_t>(cell);
   const int first = static_cast<int>(pool_.size());
+  if (one_byte_ && !near_.contains(x, y)) {
+    pool_.push_back({cell, x, y, 0, last_bytes_[c] ? last_layer_ - 1 : kForever, -1, 0, 0.0, 0.0});
+    cells_[c] = {generation_, first, 1};
+    return {first, 1};
+  }
   const int last = last_layer_;
   // A layer whose dynamic box misses the cell equals the static grid there:
   // free (the search skips static cells) at cost 0.
   const bool costs = risk_->has_cost();
-  if (!costs && last > 0 && cell != start && !near_.contains(x, y)) {
-    // Free in every layer but perhaps the last (often the only one stamped
-    // far from the robot): one byte decides.
-    pool_.push_back({cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0});
-    cells_[c] = {generation_, first, 1};
-    return {first, 1};
-  }
+  const int start = start_;
   int lo = -1;  // start of the current free run of equal cost, -1 outside one
   double run_cost = 0.0;
   for (int k = 0; k <= last; ++k) {
@@ -37,7 +36,7 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y, int start) {
     const bool free = !inside || !layers_[kk][c] || (k == 0 && cell == start);
     const double ck = costs && free && inside ? risk_->cost(cell, k) : 0.0;
     if (lo >= 0 && (!free || ck != run_cost)) {  // the run ends: blocked, or the cost changes
-      pool_.push_back({cell, x, y, lo, k - 1, -1, run_cost});
+      pool_.push_back({cell, x, y, lo, k - 1, -1, 0, 0.0, run_cost});
       lo = -1;
     }
     if (free && lo < 0) {
@@ -45,7 +44,7 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y, int start) {
       run_cost = ck;
     }
   }
-  if (lo >= 0) pool_.push_back({cell, x, y, lo, kForever, -1, run_cost});
+  if (lo >= 0) pool_.push_back({cell, x, y, lo, kForever, -1, 0, 0.0, run_cost});
   const int count = static_cast<int>(pool_.size()) - first;
   cells_[c] = {generation_, first, count};
   return {first, count};
@@ -69,15 +68,17 @@ bool Sipp::insert_among(int state, int t, double c, int parent) {
   // transitivity they still only prune what the new label would).
   for (int* link = &st.head; *link >= 0;) {
     Label& o = labels_[static_cast<size_t>(*link)];
-    if (!o.closed && dominates(tc, c, std::min(o.t, last), o.c)) {
-      o.dead = true;
+    if (!(o.flags & kClosed) && dominates(tc, c, std::min(o.t, last), o.c)) {
+      o.flags |= kDead;
       *link = o.next;
     } else {
       link = &o.next;
     }
   }
-  labels_.push_back({state, t, parent, st.head, c, false, false});
+  labels_.push_back({state, t, parent, st.head, c, 0});
   st.head = static_cast<int>(labels_.size()) - 1;
+  st.head_t = tc;
+  st.head_c = c;
   return true;
 }
 
@@ -90,7 +91,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     out.stats.time_ms = clock.elapsed_ms();
   };
   if (const auto s = screen_request(req, grid, out)) return finish(*s);
-  const int n = grid.size(), w = grid.width();
+  const int n = grid.size();
   if (cells_.size() != static_cast<size_t>(n)) {
     cells_.assign(static_cast<size_t>(n), CellIntervals{});
     generation_ = 0;
@@ -104,6 +105,8 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   open_.clear();
   risk_ = &risk;
   last_layer_ = risk.layers() - 1;
+  last_bytes_ = risk.layer(last_layer_);
+  one_byte_ = !risk.has_cost() && last_layer_ > 0;
   layers_.resize(static_cast<size_t>(risk.layers()));
   boxes_.resize(static_cast<size_t>(risk.layers()));
   near_ = {};
@@ -112,41 +115,55 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     const RiskMap::Box& b = boxes_[static_cast<size_t>(k)] = risk.dynamic_box(k);
     if (k + 1 < risk.layers() && !b.empty()) near_.add(b.x0, b.y0, b.x1, b.y1);
   }
-  const int start = grid.index(req.start), goal = grid.index(req.goal);
+  const int start = start_ = grid.index(req.start), goal = grid.index(req.goal);
 
   // The goal is reached only from the first tick (>= 1) of its last free
   // run, from which it stays free (its unbounded safe interval, which the
   // risk cost may split into several intervals of constant cost).
-  const auto [gfirst, gcount] = intervals(goal, req.goal.x, req.goal.y, start);
+  const auto [gfirst, gcount] = intervals(goal, req.goal.x, req.goal.y);
   if (gcount == 0 || pool_[static_cast<size_t>(gfirst + gcount - 1)].hi != kForever)
     return finish(PlanStatus::no_path);
   int goal_lo = pool_[static_cast<size_t>(gfirst + gcount - 1)].lo;
   for (int j = gfirst + gcount - 1; j > gfirst && pool_[static_cast<size_t>(j - 1)].hi + 1 == goal_lo; --j)
     goal_lo = pool_[static_cast<size_t>(j - 1)].lo;
   goal_lo = std::max(goal_lo, 1);
-  const Connectivity conn = grid.connectivity();
-  const int dirs = moves::count(grid);
+  const int s0 = intervals(start, req.start.x, req.start.y).first;  // its first interval starts at 0
+  insert(s0, 0, 0.0, -1);
+  const bool eight = grid.connectivity() == Connectivity::eight;
+  PlanStatus status;
+  if (risk.has_cost())
+    status = eight ? search<8, true>(req, risk, limit, clock, goal, goal_lo, out)
+                   : search<4, true>(req, risk, limit, clock, goal, goal_lo, out);
+  else
+    status = eight ? search<8, false>(req, risk, limit, clock, goal, goal_lo, out)
+                   : search<4, false>(req, risk, limit, clock, goal, goal_lo, out);
+  finish(status);
+}
+
+template <int kDirs, bool kCost>
+PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                        const Stopwatch& clock, int goal, int goal_lo, PlanResult& out) {
+  const Grid& grid = risk.grid();
+  const int w = grid.width(), h = grid.height();
+  constexpr Connectivity conn = kDirs == 8 ? Connectivity::eight : Connectivity::four;
   const double w1 = std::min(wait_cost_, 1.0);
   // Pushes the newest label, (t, c) at cell (cx, cy).
   auto push = [&](int cx, int cy, int t, double c) {
-    const double h = moves::timed_bound(moves::distance({cx, cy}, req.goal, conn), goal_lo - t, w1);
-    open_.push({c + h, c, static_cast<std::uint32_t>(labels_.size() - 1)});
+    const double hv = moves::timed_bound(moves::distance({cx, cy}, req.goal, conn), goal_lo - t, w1);
+    open_.push({c + hv, c, static_cast<std::uint32_t>(labels_.size() - 1)});
   };
-
-  const int s0 = intervals(start, req.start.x, req.start.y, start).first;  // its first interval starts at 0
-  insert(s0, 0, 0.0, -1);
   push(req.start.x, req.start.y, 0, 0.0);
   long long expansions = 0, generated = 0;
   auto done = [&](PlanStatus s) {
     out.stats.expansions = expansions;
     out.stats.generated = generated;
-    finish(s);
+    return s;
   };
 
   while (!open_.empty()) {
     const int id = static_cast<int>(open_.pop().node);
     const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
-    if (cur.closed || cur.dead) continue;
+    if (cur.flags != 0) continue;                        // closed, or dominated while open
     const State here = pool_[static_cast<size_t>(cur.state)];  // a copy: intervals() may grow the pool
     if (here.cell == goal && cur.t >= goal_lo) {
       // Walk back: a label's cell is held from its arrival tick until the
@@ -166,54 +183,54 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     if (limit.max_time_ms > 0.0 && (expansions & 1023) == 0 &&
         clock.elapsed_ms() > limit.max_time_ms)
       return done(PlanStatus::limit_reached);
-    labels_[static_cast<size_t>(id)].closed = true;
+    labels_[static_cast<size_t>(id)].flags = kClosed;
     ++expansions;
 
     const int a = here.cell, x = here.x, y = here.y;
-    // The moves, compiled twice: with risk costs, and without (every
-    // interval's cost 0, so only the earliest arrival is tried).
-    auto moves_from = [&](auto with_cost) {
-      constexpr bool kCost = decltype(with_cost)::value;
-      const double wait_here = wait_cost_ + (kCost ? here.cost : 0.0);
-      for (int m = 0; m < dirs; ++m) {
-        if (!moves::geometric(grid, x, y, m)) continue;
-        const int b = a + moves::kDy[m] * w + moves::kDx[m];
-        if (grid.blocked(b)) continue;
-        const double len = moves::length(m);
-        const auto [first, count] = intervals(b, x + moves::kDx[m], y + moves::kDy[m], start);
-        for (int j = first; j < first + count; ++j) {
-          const State& nb = pool_[static_cast<size_t>(j)];  // insert() grows labels_, not pool_
-          const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
-          if (t0 > here.hi + 1) break;                // later intervals start later still
-          if (t0 > nb.hi) continue;
-          // Waiting in a costs wait_cost + here.cost a tick, in b wait_cost +
-          // nb.cost: when a is the cheaper place to wait, every later arrival
-          // in the window may be the better one (without risk costs both are
-          // equal and only the earliest is kept). Beyond the last layer times
-          // are equivalent, so the window stops there.
-          const int t1 = kCost && here.cost < nb.cost
-                             ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer_)})
-                             : t0;
-          for (int t = t0; t <= t1; ++t) {
-            // Leaving at the last safe tick of a: the swap rule may forbid it
-            // (a is free until here.hi, so it can only bite after).
-            if (t > here.hi && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
-            const double c = cur.c + wait_here * (t - 1 - cur.t) + len + (kCost ? nb.cost : 0.0);
-            if (!insert(j, t, c, id)) continue;
-            push(x + moves::kDx[m], y + moves::kDy[m], t, c);
-            ++generated;
-          }
+    const double wait_here = wait_cost_ + (kCost ? here.cost : 0.0);
+    // One move, direction m (moves::kDx, kDy), unrolled with constant offsets.
+    auto move = [&]<int m>() {
+      constexpr int dx = moves::kDx[m], dy = moves::kDy[m];
+      const int bx = x + dx, by = y + dy;
+      if ((dx > 0 && bx >= w) || (dx < 0 && x == 0) || (dy > 0 && by >= h) || (dy < 0 && y == 0)) return;
+      const int b = a + dy * w + dx;
+      if constexpr (m >= 4)  // a diagonal cuts no static corner
+        if (grid.blocked(a + dx) || grid.blocked(a + dy * w)) return;
+      if (grid.blocked(b)) return;
+      constexpr double len = m < 4 ? 1.0 : kSqrt2;
+      const auto [first, count] = intervals(b, bx, by);
+      for (int j = first; j < first + count; ++j) {
+        const State& nb = pool_[static_cast<size_t>(j)];  // insert() grows labels_, not pool_
+        const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
+        if (t0 > here.hi + 1) break;                // later intervals start later still
+        if (t0 > nb.hi) continue;
+        // Waiting in a costs wait_cost + here.cost a tick, in b wait_cost +
+        // nb.cost: when a is the cheaper place to wait, every later arrival
+        // in the window may be the better one (without risk costs both are
+        // equal and only the earliest is kept). Beyond the last layer times
+        // are equivalent, so the window stops there.
+        const int t1 = kCost && here.cost < nb.cost
+                           ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer_)})
+                           : t0;
+        const double nb_cost = kCost ? nb.cost : 0.0;
+        for (int t = t0; t <= t1; ++t) {
+          // Leaving at the last safe tick of a: the swap rule may forbid it
+          // (a is free until here.hi, so it can only bite after).
+          if (t > here.hi && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
+          const double c = cur.c + wait_here * (t - 1 - cur.t) + len + nb_cost;
+          if (!insert(j, t, c, id)) continue;
+          push(bx, by, t, c);
+          ++generated;
         }
       }
     };
-    if (risk.has_cost())
-      moves_from(std::true_type{});
-    else
-      moves_from(std::false_type{});
+    [&]<int... m>(std::integer_sequence<int, m...>) {
+      (move.template operator()<m>(), ...);
+    }(std::make_integer_sequence<int, kDirs>{});
     // Waiting on in a into its next interval, when only the risk cost
     // changes between them (no blocked tick in between).
-    if (here.hi != kForever) {
-      const auto [first, count] = intervals(a, x, y, start);
+    if (kCost && here.hi != kForever) {
+      const auto [first, count] = intervals(a, x, y);
       const int j = cur.state + 1;
       if (j < first + count && pool_[static_cast<size_t>(j)].lo == here.hi + 1) {
         const int t = here.hi + 1;
@@ -226,7 +243,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
       }
     }
   }
-  done(PlanStatus::no_path);
+  return done(PlanStatus::no_path);
 }
 
 }  // namespace foresight::planners

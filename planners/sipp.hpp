@@ -68,6 +68,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/timer.hpp"
 #include "planners/grid_moves.hpp"
 #include "planners/planner.hpp"
 
@@ -90,7 +91,9 @@ class Sipp final : public Planner {
     int cell;
     int x, y;    // the cell's coordinates (no division per expansion)
     int lo, hi;  // ticks - t0, hi = kForever when unbounded
-    int head;    // its first label, -1 when none
+    int head;    // its newest label, -1 when none
+    int head_t;  // that label's arrival tick, clamped to the last layer
+    double head_c;  // and its cost (a copy: the dominance test reads no label)
     double cost; // risk cost per tick in this interval (0 without risk_cost)
   };
   struct Label {  // an arrival (tick, cost) in a state: the search's node
@@ -99,30 +102,40 @@ class Sipp final : public Planner {
     int parent;  // label of the predecessor, -1 at the start
     int next;    // next label of the same state, -1 at the end
     double c;    // cost from the start
-    bool closed, dead;  // dead: dominated while open
+    std::uint8_t flags;  // kClosed | kDead (dominated while open)
   };
+  static constexpr std::uint8_t kClosed = 1, kDead = 2;
   /// The first state id and count of the intervals of `cell` at (x, y),
-  /// computing them once per call.
-  std::pair<int, int> intervals(int cell, int x, int y, int start) {
+  /// computing them once per call. A cell outside near_ is free in every
+  /// layer but perhaps the last (often the only one stamped far from the
+  /// robot): one byte decides its single interval.
+  [[gnu::always_inline]] std::pair<int, int> intervals(int cell, int x, int y) {
     const CellIntervals& ci = cells_[static_cast<size_t>(cell)];
-    return ci.stamp == generation_ ? std::pair{ci.first, ci.count} : compute_intervals(cell, x, y, start);
+    if (ci.stamp == generation_) return {ci.first, ci.count};
+    return compute_intervals(cell, x, y);
   }
-  std::pair<int, int> compute_intervals(int cell, int x, int y, int start);
+  std::pair<int, int> compute_intervals(int cell, int x, int y);
   /// Adds the label (t, c) from `parent` to `state` unless a label there
   /// dominates it; drops the open labels it dominates. True when added.
   bool insert(int state, int t, double c, int parent) {
     State& st = pool_[static_cast<size_t>(state)];
+    const int tc = std::min(t, last_layer_);
     if (st.head >= 0) {  // the newest label, most often the one that dominates, checked here
-      const Label& o = labels_[static_cast<size_t>(st.head)];
-      const int to = std::min(o.t, last_layer_), tc = std::min(t, last_layer_);
-      if (to <= tc && o.c + (wait_cost_ + st.cost) * (tc - to) <= c + kEps) return false;
+      if (st.head_t <= tc && st.head_c + (wait_cost_ + st.cost) * (tc - st.head_t) <= c + kEps) return false;
       return insert_among(state, t, c, parent);
     }
-    labels_.push_back({state, t, parent, -1, c, false, false});  // the interval's first label
+    labels_.push_back({state, t, parent, -1, c, 0});  // the interval's first label
     st.head = static_cast<int>(labels_.size()) - 1;
+    st.head_t = tc;
+    st.head_c = c;
     return true;
   }
   bool insert_among(int state, int t, double c, int parent);
+  /// The search from the start's label, `kDirs` moves, risk costs when
+  /// kCost; the status and the counts in `out`.
+  template <int kDirs, bool kCost>
+  PlanStatus search(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
+                    const Stopwatch& clock, int goal, int goal_lo, PlanResult& out);
 
   double wait_cost_;
   std::uint32_t generation_ = 0;
@@ -135,6 +148,9 @@ class Sipp final : public Planner {
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
+  const std::uint8_t* last_bytes_ = nullptr;  // its last layer
+  int start_ = 0;                             // this call's start cell (free at layer 0)
+  bool one_byte_ = false;                     // no risk cost and more than one layer: see intervals()
   std::vector<RiskMap::Box> boxes_;           // its layers' dynamic boxes: outside, the layer is static
   RiskMap::Box near_;                         // the union of those boxes but the last layer's
   int last_layer_ = 0;                        // layers of this call - 1
