@@ -8,35 +8,44 @@
 namespace foresight::planners {
 
 void Sipp::clear() {
-  cells_.clear();
-  pool_.clear();
+  slots_.clear();
+  extra_.clear();
+  cells_ = 0;
   labels_.clear();
   open_.clear();
   generation_ = 0;
 }
 
-std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y) {
+void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
   const auto c = static_cast<size_t>(cell);
-  const int first = static_cast<int>(pool_.size());
-  if (one_byte_ && !near_.contains(x, y)) {
-    pool_.push_back({cell, x, y, 0, last_bytes_[c] ? last_layer_ - 1 : kForever, -1, 0, 0.0, 0.0});
-    cells_[c] = {generation_, first, 1};
-    return {first, 1};
-  }
   const int last = last_layer_;
+  s.stamp = generation_;
+  if (one_byte_ && !near_.contains(x, y)) {
+    s.count = 1;
+    s.first = {cell, x, y, 0, last_bytes_[c] ? last - 1 : kForever, -1, 0, 0.0, 0.0};
+    return;
+  }
   // A layer whose dynamic box misses the cell equals the static grid there:
   // free (the search skips static cells) at cost 0.
   const bool costs = risk_->has_cost();
-  const int start = start_;
+  s.count = 0;
+  s.more = cells_ + static_cast<int>(extra_.size());
+  auto add = [&](int lo, int hi, double cost) {
+    const State st{cell, x, y, lo, hi, -1, 0, 0.0, cost};
+    if (s.count++ == 0)
+      s.first = st;
+    else
+      extra_.push_back(st);
+  };
   int lo = -1;  // start of the current free run of equal cost, -1 outside one
   double run_cost = 0.0;
   for (int k = 0; k <= last; ++k) {
     const auto kk = static_cast<size_t>(k);
     const bool inside = boxes_[kk].contains(x, y);
-    const bool free = !inside || !layers_[kk][c] || (k == 0 && cell == start);
+    const bool free = !inside || !layers_[kk][c] || (k == 0 && cell == start_);
     const double ck = costs && free && inside ? risk_->cost(cell, k) : 0.0;
     if (lo >= 0 && (!free || ck != run_cost)) {  // the run ends: blocked, or the cost changes
-      pool_.push_back({cell, x, y, lo, k - 1, -1, 0, 0.0, run_cost});
+      add(lo, k - 1, run_cost);
       lo = -1;
     }
     if (free && lo < 0) {
@@ -44,14 +53,10 @@ std::pair<int, int> Sipp::compute_intervals(int cell, int x, int y) {
       run_cost = ck;
     }
   }
-  if (lo >= 0) pool_.push_back({cell, x, y, lo, kForever, -1, 0, 0.0, run_cost});
-  const int count = static_cast<int>(pool_.size()) - first;
-  cells_[c] = {generation_, first, count};
-  return {first, count};
+  if (lo >= 0) add(lo, kForever, run_cost);
 }
 
-bool Sipp::insert_among(int state, int t, double c, int parent) {
-  State& st = pool_[static_cast<size_t>(state)];
+bool Sipp::insert_among(int id, State& st, int t, double c, int parent) {
   // Beyond the last layer the problem is static: times compare clamped.
   const int last = last_layer_;
   const int tc = std::min(t, last);
@@ -75,7 +80,7 @@ bool Sipp::insert_among(int state, int t, double c, int parent) {
       link = &o.next;
     }
   }
-  labels_.push_back({state, t, parent, st.head, c, 0});
+  labels_.push_back({id, t, parent, st.head, c, 0});
   st.head = static_cast<int>(labels_.size()) - 1;
   st.head_t = tc;
   st.head_c = c;
@@ -92,15 +97,16 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   };
   if (const auto s = screen_request(req, grid, out)) return finish(*s);
   const int n = grid.size();
-  if (cells_.size() != static_cast<size_t>(n)) {
-    cells_.assign(static_cast<size_t>(n), CellIntervals{});
+  if (cells_ != n) {
+    slots_.assign(static_cast<size_t>(n), Slot{});
+    cells_ = n;
     generation_ = 0;
   }
   if (++generation_ == 0) {  // wrapped: clear the stamps once
-    std::fill(cells_.begin(), cells_.end(), CellIntervals{});
+    for (Slot& sl : slots_) sl.stamp = 0;
     generation_ = 1;
   }
-  pool_.clear();
+  extra_.clear();
   labels_.clear();
   open_.clear();
   risk_ = &risk;
@@ -120,15 +126,14 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   // The goal is reached only from the first tick (>= 1) of its last free
   // run, from which it stays free (its unbounded safe interval, which the
   // risk cost may split into several intervals of constant cost).
-  const auto [gfirst, gcount] = intervals(goal, req.goal.x, req.goal.y);
-  if (gcount == 0 || pool_[static_cast<size_t>(gfirst + gcount - 1)].hi != kForever)
+  const Slot& gs = slot(goal, req.goal.x, req.goal.y);
+  if (gs.count == 0 || state(interval_id(gs, goal, gs.count - 1)).hi != kForever)
     return finish(PlanStatus::no_path);
-  int goal_lo = pool_[static_cast<size_t>(gfirst + gcount - 1)].lo;
-  for (int j = gfirst + gcount - 1; j > gfirst && pool_[static_cast<size_t>(j - 1)].hi + 1 == goal_lo; --j)
-    goal_lo = pool_[static_cast<size_t>(j - 1)].lo;
+  int goal_lo = state(interval_id(gs, goal, gs.count - 1)).lo;
+  for (int j = gs.count - 1; j > 0 && state(interval_id(gs, goal, j - 1)).hi + 1 == goal_lo; --j)
+    goal_lo = state(interval_id(gs, goal, j - 1)).lo;
   goal_lo = std::max(goal_lo, 1);
-  const int s0 = intervals(start, req.start.x, req.start.y).first;  // its first interval starts at 0
-  insert(s0, 0, 0.0, -1);
+  insert(start, slot(start, req.start.x, req.start.y).first, 0, 0.0, -1);  // its first interval starts at 0
   const bool eight = grid.connectivity() == Connectivity::eight;
   PlanStatus status;
   if (risk.has_cost())
@@ -164,7 +169,7 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
     const int id = static_cast<int>(open_.pop().node);
     const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
     if (cur.flags != 0) continue;                        // closed, or dominated while open
-    const State here = pool_[static_cast<size_t>(cur.state)];  // a copy: intervals() may grow the pool
+    const State here = state(cur.state);  // a copy: slot() may grow extra_
     if (here.cell == goal && cur.t >= goal_lo) {
       // Walk back: a label's cell is held from its arrival tick until the
       // tick before its successor's arrival (waits), entered by one move.
@@ -172,7 +177,7 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
       int k = cur.t;
       for (int l = id; l >= 0; l = labels_[static_cast<size_t>(l)].parent) {
         const Label& lb = labels_[static_cast<size_t>(l)];
-        const Cell c = grid.cell(pool_[static_cast<size_t>(lb.state)].cell);
+        const Cell c = grid.cell(state(lb.state).cell);
         for (; k >= lb.t; --k) out.path[static_cast<size_t>(k)] = {c, req.t0 + k};
       }
       out.cost = cur.c;
@@ -198,9 +203,10 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
         if (grid.blocked(a + dx) || grid.blocked(a + dy * w)) return;
       if (grid.blocked(b)) return;
       constexpr double len = m < 4 ? 1.0 : kSqrt2;
-      const auto [first, count] = intervals(b, bx, by);
-      for (int j = first; j < first + count; ++j) {
-        const State& nb = pool_[static_cast<size_t>(j)];  // insert() grows labels_, not pool_
+      Slot& sb = slot(b, bx, by);
+      for (int j = 0; j < sb.count; ++j) {
+        const int nid = interval_id(sb, b, j);
+        State& nb = j == 0 ? sb.first : extra_[static_cast<size_t>(nid - cells_)];  // insert() grows labels_ only
         const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
         if (t0 > here.hi + 1) break;                // later intervals start later still
         if (t0 > nb.hi) continue;
@@ -218,7 +224,7 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
           // (a is free until here.hi, so it can only bite after).
           if (t > here.hi && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
           const double c = cur.c + wait_here * (t - 1 - cur.t) + len + nb_cost;
-          if (!insert(j, t, c, id)) continue;
+          if (!insert(nid, nb, t, c, id)) continue;
           push(bx, by, t, c);
           ++generated;
         }
@@ -230,15 +236,18 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
     // Waiting on in a into its next interval, when only the risk cost
     // changes between them (no blocked tick in between).
     if (kCost && here.hi != kForever) {
-      const auto [first, count] = intervals(a, x, y);
-      const int j = cur.state + 1;
-      if (j < first + count && pool_[static_cast<size_t>(j)].lo == here.hi + 1) {
-        const int t = here.hi + 1;
-        const double c = cur.c + (wait_cost_ + here.cost) * (t - 1 - cur.t) + wait_cost_ +
-                         pool_[static_cast<size_t>(j)].cost;
-        if (insert(j, t, c, id)) {
-          push(x, y, t, c);
-          ++generated;
+      const Slot& sa = slots_[static_cast<size_t>(a)];
+      const int j = cur.state < cells_ ? 1 : cur.state - sa.more + 2;  // the next interval's index
+      if (j < sa.count) {
+        const int nid = interval_id(sa, a, j);
+        State& next = state(nid);
+        if (next.lo == here.hi + 1) {
+          const int t = here.hi + 1;
+          const double c = cur.c + (wait_cost_ + here.cost) * (t - 1 - cur.t) + wait_cost_ + next.cost;
+          if (insert(nid, next, t, c, id)) {
+            push(x, y, t, c);
+            ++generated;
+          }
         }
       }
     }

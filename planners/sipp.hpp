@@ -55,7 +55,8 @@
 // the start cell. The path lists every tick, waits included.
 //
 // Parameter: wait_cost >= 0 (default 1), as in space-time A*.
-// Memory: per-cell interval lists and the labels in two pools, stamped or
+// Memory: one 64-byte slot per map cell, holding its first safe interval
+// and stamped per call; the further intervals and the labels in two pools
 // cleared per call (capacity reused); the open list is a binary heap with
 // the best new label held beside it (moves::OpenList), capacity reused.
 // Safe intervals are read only where a layer can differ from the static
@@ -105,32 +106,46 @@ class Sipp final : public Planner {
     std::uint8_t flags;  // kClosed | kDead (dominated while open)
   };
   static constexpr std::uint8_t kClosed = 1, kDead = 2;
-  /// The first state id and count of the intervals of `cell` at (x, y),
-  /// computing them once per call. A cell outside near_ is free in every
-  /// layer but perhaps the last (often the only one stamped far from the
-  /// robot): one byte decides its single interval.
-  [[gnu::always_inline]] std::pair<int, int> intervals(int cell, int x, int y) {
-    const CellIntervals& ci = cells_[static_cast<size_t>(cell)];
-    if (ci.stamp == generation_) return {ci.first, ci.count};
-    return compute_intervals(cell, x, y);
+  // State ids: the first safe interval of cell c is state c, held in its
+  // slot; a cell's further intervals are states n + i, extra_[i], and
+  // follow one another there.
+  struct Slot {  // per cell: its intervals, computed in generation `stamp`
+    std::uint32_t stamp = 0;
+    int count = 0;  // safe intervals of the cell
+    int more = 0;   // state id of its second interval, when count > 1
+    State first{};  // its first interval
+  };
+  static_assert(sizeof(Slot) == 64, "one cache line per cell");
+  State& state(int id) {
+    return id < cells_ ? slots_[static_cast<size_t>(id)].first : extra_[static_cast<size_t>(id - cells_)];
   }
-  std::pair<int, int> compute_intervals(int cell, int x, int y);
-  /// Adds the label (t, c) from `parent` to `state` unless a label there
-  /// dominates it; drops the open labels it dominates. True when added.
-  bool insert(int state, int t, double c, int parent) {
-    State& st = pool_[static_cast<size_t>(state)];
+  /// The slot of `cell` at (x, y), its intervals computed once per call. A
+  /// cell outside near_ is free in every layer but perhaps the last (often
+  /// the only one stamped far from the robot): one byte decides its single
+  /// interval.
+  [[gnu::always_inline]] Slot& slot(int cell, int x, int y) {
+    Slot& s = slots_[static_cast<size_t>(cell)];
+    if (s.stamp != generation_) compute_intervals(s, cell, x, y);
+    return s;
+  }
+  void compute_intervals(Slot& s, int cell, int x, int y);
+  /// Id of interval j (0 .. count - 1) of the cell of slot s (state id `cell` for j = 0).
+  static int interval_id(const Slot& s, int cell, int j) { return j == 0 ? cell : s.more + j - 1; }
+  /// Adds the label (t, c) from `parent` to state `id`, st, unless a label
+  /// there dominates it; drops the open labels it dominates. True when added.
+  bool insert(int id, State& st, int t, double c, int parent) {
     const int tc = std::min(t, last_layer_);
     if (st.head >= 0) {  // the newest label, most often the one that dominates, checked here
       if (st.head_t <= tc && st.head_c + (wait_cost_ + st.cost) * (tc - st.head_t) <= c + kEps) return false;
-      return insert_among(state, t, c, parent);
+      return insert_among(id, st, t, c, parent);
     }
-    labels_.push_back({state, t, parent, -1, c, 0});  // the interval's first label
+    labels_.push_back({id, t, parent, -1, c, 0});  // the interval's first label
     st.head = static_cast<int>(labels_.size()) - 1;
     st.head_t = tc;
     st.head_c = c;
     return true;
   }
-  bool insert_among(int state, int t, double c, int parent);
+  bool insert_among(int id, State& st, int t, double c, int parent);
   /// The search from the start's label, `kDirs` moves, risk costs when
   /// kCost; the status and the counts in `out`.
   template <int kDirs, bool kCost>
@@ -139,18 +154,15 @@ class Sipp final : public Planner {
 
   double wait_cost_;
   std::uint32_t generation_ = 0;
-  struct CellIntervals {  // per cell: its states in pool_, computed in generation `stamp`
-    std::uint32_t stamp = 0;
-    int first = 0, count = 0;
-  };
-  std::vector<CellIntervals> cells_;
-  std::vector<State> pool_;
+  int cells_ = 0;              // cells of the grid of the slots
+  std::vector<Slot> slots_;    // per cell
+  std::vector<State> extra_;   // the second and later intervals of the cells
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
   const std::uint8_t* last_bytes_ = nullptr;  // its last layer
   int start_ = 0;                             // this call's start cell (free at layer 0)
-  bool one_byte_ = false;                     // no risk cost and more than one layer: see intervals()
+  bool one_byte_ = false;                     // no risk cost and more than one layer: see slot()
   std::vector<RiskMap::Box> boxes_;           // its layers' dynamic boxes: outside, the layer is static
   RiskMap::Box near_;                         // the union of those boxes but the last layer's
   int last_layer_ = 0;                        // layers of this call - 1
