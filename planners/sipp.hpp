@@ -119,15 +119,15 @@ class Sipp final : public Planner {
   State& state(int id) {
     return id < cells_ ? slots_[static_cast<size_t>(id)].first : extra_[static_cast<size_t>(id - cells_)];
   }
-  /// The slot of `cell` at (x, y), its intervals computed once per call. A
-  /// cell outside near_ is free in every layer but perhaps the last (often
-  /// the only one stamped far from the robot): one byte decides its single
-  /// interval.
+  /// The slot of `cell` at (x, y), its intervals computed once per call.
   [[gnu::always_inline]] Slot& slot(int cell, int x, int y) {
     Slot& s = slots_[static_cast<size_t>(cell)];
     if (s.stamp != generation_) compute_intervals(s, cell, x, y);
     return s;
   }
+  /// Fills s. A cell outside near_ is free in every layer but perhaps the
+  /// last (often the only one stamped far from the robot): one byte decides
+  /// its single interval.
   void compute_intervals(Slot& s, int cell, int x, int y);
   /// Id of interval j (0 .. count - 1) of the cell of slot s (state id `cell` for j = 0).
   static int interval_id(const Slot& s, int cell, int j) { return j == 0 ? cell : s.more + j - 1; }
