@@ -79,13 +79,7 @@ void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination
     generation_ = 0;
     for (auto& chunk : chunks_)
       for (size_t k = 0; k < kChunkBlocks; ++k) chunk[k].gen = 0;
-    // Smallest shift with cells * width <= 2^shift; then for every index <
-    // cells, index * magic / 2^shift exceeds index / width by less than
-    // 1 / width, so its floor is the row (and the product fits in 64 bits).
-    const auto w = static_cast<std::uint64_t>(width_), n = static_cast<std::uint64_t>(cells_);
-    int shift = 0;
-    while ((std::uint64_t{1} << shift) < n * w) ++shift;
-    row_of_ = {(std::uint64_t{1} << shift) / w + 1, shift};
+    row_of_ = RowOf::of(width_, cells_);
   }
   finish(grid.connectivity() == Connectivity::eight ? solve8(req, risk, limit, clock, out)
                                                     : solve4(req, risk, limit, clock, out));

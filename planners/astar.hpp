@@ -143,14 +143,7 @@ class AStar final : public Planner {
            (Key{std::bit_cast<std::uint64_t>(b.f)} << 64 | b.tie);
   }
 
-  /// floor(index / width) for 0 <= index < cells, exact: (index * magic) >> shift.
-  struct RowOf {
-    std::uint64_t magic = 1;
-    int shift = 0;
-    int operator()(int index) const {
-      return static_cast<int>((static_cast<std::uint64_t>(index) * magic) >> shift);
-    }
-  };
+  using RowOf = moves::RowOf;  // row of an index without a division
 
  public:
   /// What the last 8-connected search held: `bytes` of search memory (node

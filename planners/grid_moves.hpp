@@ -29,6 +29,27 @@ inline bool geometric(const Grid& g, int x, int y, int m) {
   return !g.blocked(g.index(nx, y)) && !g.blocked(g.index(x, ny));
 }
 
+/// floor(index / width) for 0 <= index < cells, exact: (index * magic) >>
+/// shift, a multiplication instead of a division (Granlund & Montgomery,
+/// "Division by Invariant Integers using Multiplication", PLDI 1994).
+struct RowOf {
+  std::uint64_t magic = 1;
+  int shift = 0;
+  /// The smallest shift with cells * width <= 2^shift, and magic =
+  /// floor(2^shift / width) + 1: for every index < cells, index * magic /
+  /// 2^shift exceeds index / width by less than 1 / width, so its floor is
+  /// the row (and the product fits in 64 bits).
+  static RowOf of(int width, int cells) {
+    const auto w = static_cast<std::uint64_t>(width), n = static_cast<std::uint64_t>(cells);
+    int shift = 0;
+    while ((std::uint64_t{1} << shift) < n * w) ++shift;
+    return {(std::uint64_t{1} << shift) / w + 1, shift};
+  }
+  int operator()(int index) const {
+    return static_cast<int>((static_cast<std::uint64_t>(index) * magic) >> shift);
+  }
+};
+
 /// Length of move m: 1 straight, sqrt 2 diagonal.
 inline double length(int m) { return m < 4 ? 1.0 : kSqrt2; }
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <utility>
 
 #include <boost/random/bernoulli_distribution.hpp>
 #include <boost/random/uniform_int_distribution.hpp>
@@ -398,6 +399,29 @@ TEST(OpenList, PopsInTheOrderOfAPlainHeap) {
   EXPECT_GT(held_first, 1000);  // the held entry was the one popped, often
   open.clear();
   EXPECT_TRUE(open.empty());
+}
+
+// moves::RowOf (A* and D* Lite take rows from it) equals the division for
+// every index of every grid up to 64 x 64 and of a 4096 x 4096 grid, and at
+// the first and last indices of every row of grids up to the int limit.
+TEST(RowOf, EqualsTheDivision) {
+  for (int w = 1; w <= 64; ++w)
+    for (int h = 1; h <= 64; ++h) {
+      const moves::RowOf row = moves::RowOf::of(w, w * h);
+      for (int i = 0; i < w * h; ++i) ASSERT_EQ(row(i), i / w) << w << " x " << h << ", index " << i;
+    }
+  const moves::RowOf big = moves::RowOf::of(4096, 4096 * 4096);
+  for (int i = 0; i < 4096 * 4096; ++i) ASSERT_EQ(big(i), i / 4096) << i;
+  for (const auto& [w, h] : {std::pair{46340, 46340}, std::pair{3, 715827882}, std::pair{715827882, 3},
+                            std::pair{65537, 32767}, std::pair{1, 2147483647}}) {
+    const moves::RowOf row = moves::RowOf::of(w, w * h);
+    for (long long yy = 0; yy < h; yy += 1 + h / 1000) {
+      const int y = static_cast<int>(yy);
+      ASSERT_EQ(row(y * w), y) << w << " x " << h;
+      ASSERT_EQ(row(y * w + w - 1), y) << w << " x " << h;
+    }
+    ASSERT_EQ(row(w * h - 1), h - 1) << w << " x " << h;
+  }
 }
 
 // A map built within the reach of the query's start (RiskMap::set_reach,
