@@ -28,18 +28,6 @@ void DStarLite::clear() {
   open_in_lists_ = false;
 }
 
-bool DStarLite::geometric(int x, int y, int m) const {
-  const int nx = x + moves::kDx[m], ny = y + moves::kDy[m];
-  if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) return false;
-  if (m < 4) return true;
-  return !static_[static_cast<size_t>(y * width_ + nx)] &&
-         !static_[static_cast<size_t>(ny * width_ + x)];
-}
-
-double DStarLite::cost(int v, int m) const {
-  return map_[static_cast<size_t>(v)] ? kInf : moves::length(m);
-}
-
 double DStarLite::heuristic(int a, int b) const {
   return moves::distance({a % width_, a / width_}, {b % width_, b / width_}, conn_);
 }
@@ -159,6 +147,7 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   conn_ = grid.connectivity();
   dirs_ = moves::count(grid);
   for (int m = 0; m < 8; ++m) offset_[m] = moves::kDy[m] * width_ + moves::kDx[m];
+  row_of_ = moves::RowOf::of(width_, cells_);
   const auto n = static_cast<size_t>(cells_);
   if (!same_static) static_.assign(grid.data().begin(), grid.data().end());
   map_.assign(layer0, layer0 + n);
@@ -198,17 +187,28 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
 bool DStarLite::changes_exceed(const std::uint8_t* layer0, size_t limit) const {
   const auto n = static_cast<size_t>(cells_);
   const std::uint8_t* const seen = map_.data();
-  size_t changed = 0;
-  for (size_t w = 0; w < n; w += 8) {
-    const size_t len = std::min<size_t>(8, n - w);
-    std::uint64_t a = 0, b = 0;
-    std::memcpy(&a, seen + w, len);
-    std::memcpy(&b, layer0 + w, len);
-    if (a == b) continue;
-    for (size_t i = w; i < w + len; ++i) changed += seen[i] != layer0[i];
+  constexpr std::uint64_t kLow = 0x0101010101010101ull;
+  size_t changed = 0, i = 0;
+  // Eight cells a word, without branches: the nonzero bytes of a ^ b are the
+  // changed cells; each byte's bits are folded into its lowest, and the
+  // multiplication sums those (at most 8) into the top byte. The limit is
+  // checked every 64 words.
+  while (i + 8 <= n) {
+    const size_t end = std::min((n & ~size_t{7}), i + 512);
+    for (; i < end; i += 8) {
+      std::uint64_t a = 0, b = 0;
+      std::memcpy(&a, seen + i, 8);
+      std::memcpy(&b, layer0 + i, 8);
+      std::uint64_t x = a ^ b;
+      x |= x >> 4;
+      x |= x >> 2;
+      x |= x >> 1;
+      changed += static_cast<size_t>(((x & kLow) * kLow) >> 56);
+    }
     if (changed > limit) return true;
   }
-  return false;
+  for (; i < n; ++i) changed += seen[i] != layer0[i];
+  return changed > limit;
 }
 
 bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
@@ -242,7 +242,7 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
     g_[ui] = rhs_[ui];
     if (u == start_) break;
     if (map_[ui]) continue;  // edges into a blocked cell cost infinity
-    const int ux = u % width_, uy = u / width_;
+    const int uy = row_of_(u), ux = u - uy * width_;
     const int hu = std::abs(ux - sx) + std::abs(uy - sy);
     const double c = g_[ui] + 1.0;
     for (int m = 0; m < 4; ++m) {
@@ -370,13 +370,12 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
     std::fill(seen_.begin(), seen_.end(), 0u);
     seen_gen_ = 1;
   }
-  int s = start_;
+  int s = start_, x = req.start.x, y = req.start.y;  // s's coordinates follow the moves
   seen_[static_cast<size_t>(s)] = seen_gen_;
   out.path.push_back({req.start, req.t0});
   const Cell goal{goal_ % width_, goal_ / width_};
   while (s != goal_) {
     if (static_cast<int>(out.path.size()) > cells_) return false;
-    const int x = s % width_, y = s / width_;
     double best = kInf, best_h = kInf;
     int at = -1, dir = -1;
     for (int m = 0; m < dirs_; ++m) {
@@ -395,7 +394,9 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
     if (at < 0 || best == kInf || seen_[static_cast<size_t>(at)] == seen_gen_) return false;
     seen_[static_cast<size_t>(at)] = seen_gen_;
     out.cost += moves::length(dir);
-    out.path.push_back({{at % width_, at / width_}, req.t0 + static_cast<int>(out.path.size())});
+    x += moves::kDx[dir];
+    y += moves::kDy[dir];
+    out.path.push_back({{x, y}, req.t0 + static_cast<int>(out.path.size())});
     s = at;
   }
   // The path must cost what the search says the start is worth.

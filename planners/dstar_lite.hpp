@@ -58,9 +58,11 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/timer.hpp"
+#include "planners/grid_moves.hpp"
 #include "planners/planner.hpp"
 
 namespace foresight::planners {
@@ -95,9 +97,16 @@ class DStarLite final : public Planner {
   void restart(const Grid& grid, const std::uint8_t* layer0, Cell start, Cell goal, bool same_static);
   void apply_changes(const std::uint8_t* layer0);
   /// Cost of the move u -> v, m its direction code (infinite into a blocked cell).
-  double cost(int v, int m) const;
+  double cost(int v, int m) const {
+    return map_[static_cast<size_t>(v)] ? std::numeric_limits<double>::infinity() : moves::length(m);
+  }
   /// Whether the move from (x, y) in direction m stays on the grid and cuts no static corner.
-  bool geometric(int x, int y, int m) const;
+  bool geometric(int x, int y, int m) const {
+    const int nx = x + moves::kDx[m], ny = y + moves::kDy[m];
+    if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) return false;
+    if (m < 4) return true;
+    return !static_[static_cast<size_t>(y * width_ + nx)] && !static_[static_cast<size_t>(ny * width_ + x)];
+  }
   double heuristic(int a, int b) const;
   Key key_of(int s) const;
   double best_successor(int s, int* arg) const;  // min c(s, s') + g(s'), and s'
@@ -128,6 +137,7 @@ class DStarLite final : public Planner {
   std::vector<std::uint8_t> static_;  // the grid's static cells when the search began
   std::vector<std::uint8_t> map_;     // layer 0 as last seen (static and dynamic)
   int offset_[8] = {};
+  moves::RowOf row_of_;  // row of a cell index without a division
   bool active_ = false;
 
   int start_ = -1, goal_ = -1, last_ = -1;
