@@ -16,8 +16,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 void DStarLite::clear() {
   active_ = false;
   grid_ = nullptr;
-  g_.clear();
-  rhs_.clear();
+  nodes_.clear();
   touched_.clear();
   heap_.clear();
   pos_.clear();
@@ -42,7 +41,7 @@ inline double snap(double v) { return std::nearbyint(v * 16777216.0) * (1.0 / 16
 }  // namespace
 
 DStarLite::Key DStarLite::key_of(int s) const {
-  const double m = std::min(g_[static_cast<size_t>(s)], rhs_[static_cast<size_t>(s)]);
+  const double m = std::min(nodes_[static_cast<size_t>(s)].g, nodes_[static_cast<size_t>(s)].rhs);
   if (dirs_ == 4) return {m + heuristic(start_, s) + km_, m};
   return {snap(m + heuristic(start_, s) + km_), snap(m)};
 }
@@ -54,7 +53,7 @@ double DStarLite::best_successor(int s, int* arg) const {
   for (int m = 0; m < dirs_; ++m) {
     if (!geometric(x, y, m)) continue;
     const int v = s + offset_[m];
-    const double c = cost(v, m) + g_[static_cast<size_t>(v)];
+    const double c = cost(v, m) + nodes_[static_cast<size_t>(v)].g;
     if (c < best) {
       best = c;
       at = v;
@@ -129,7 +128,7 @@ void DStarLite::heap_remove(int cell) {
 void DStarLite::update_vertex(int u) {
   const auto i = static_cast<size_t>(u);
   const bool queued = pos_[i] >= 0;
-  if (g_[i] != rhs_[i]) {
+  if (nodes_[i].g != nodes_[i].rhs) {
     if (queued)
       heap_update(u, key_of(u));
     else
@@ -151,18 +150,17 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   const auto n = static_cast<size_t>(cells_);
   if (!same_static) static_.assign(grid.data().begin(), grid.data().end());
   map_.assign(layer0, layer0 + n);
-  if (g_.size() == n && !touched_all_) {
+  if (nodes_.size() == n && !touched_all_) {
     // Only the cells whose rhs was made finite since the last restart differ
     // from the initial state (g follows rhs, and a cell is queued only when
     // g != rhs): reset those, not the whole grid.
     for (const int c : touched_) {
       const auto i = static_cast<size_t>(c);
-      g_[i] = rhs_[i] = kInf;
+      nodes_[i].g = nodes_[i].rhs = kInf;
       pos_[i] = -1;
     }
   } else {
-    g_.assign(n, kInf);
-    rhs_.assign(n, kInf);
+    nodes_.assign(n, Node{kInf, kInf});
     pos_.assign(n, -1);
   }
   touched_.clear();
@@ -175,7 +173,7 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
   start_ = last_ = grid.index(start);
   goal_ = grid.index(goal);
   km_ = 0.0;
-  rhs_[static_cast<size_t>(goal_)] = 0.0;
+  nodes_[static_cast<size_t>(goal_)].rhs = 0.0;
   touched_.push_back(goal_);
   heap_insert(goal_, key_of(goal_));
   active_ = true;
@@ -227,7 +225,7 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
     }
     const int u = level_.back();
     const auto ui = static_cast<size_t>(u);
-    if (g_[ui] != kInf) {  // settled through a better entry
+    if (nodes_[ui].g != kInf) {  // settled through a better entry
       level_.pop_back();
       continue;
     }
@@ -239,20 +237,20 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
     }
     level_.pop_back();
     ++expansions;
-    g_[ui] = rhs_[ui];
+    nodes_[ui].g = nodes_[ui].rhs;
     if (u == start_) break;
     if (map_[ui]) continue;  // edges into a blocked cell cost infinity
     const int uy = row_of_(u), ux = u - uy * width_;
     const int hu = std::abs(ux - sx) + std::abs(uy - sy);
-    const double c = g_[ui] + 1.0;
+    const double c = nodes_[ui].g + 1.0;
     for (int m = 0; m < 4; ++m) {
       const int px = ux - moves::kDx[m], py = uy - moves::kDy[m];
       if (px < 0 || py < 0 || px >= width_ || py >= height_) continue;
       const int s = u - offset_[m];
       const auto si = static_cast<size_t>(s);
-      if (s == goal_ || g_[si] != kInf || !(c < rhs_[si])) continue;
-      if (rhs_[si] == kInf) touched_.push_back(s);
-      rhs_[si] = c;
+      if (s == goal_ || nodes_[si].g != kInf || !(c < nodes_[si].rhs)) continue;
+      if (nodes_[si].rhs == kInf) touched_.push_back(s);
+      nodes_[si].rhs = c;
       // f stays (h one less: towards the start) or grows by 2.
       (std::abs(px - sx) + std::abs(py - sy) < hu ? level_ : next_level_).push_back(s);
       ++generated;
@@ -267,7 +265,7 @@ void DStarLite::hand_over() {
   for (const auto* list : {&level_, &next_level_})
     for (const int c : *list) {
       const auto i = static_cast<size_t>(c);
-      if (g_[i] == kInf && rhs_[i] < kInf && pos_[i] < 0) heap_insert(c, key_of(c));
+      if (nodes_[i].g == kInf && nodes_[i].rhs < kInf && pos_[i] < 0) heap_insert(c, key_of(c));
     }
 }
 
@@ -292,11 +290,11 @@ void DStarLite::apply_changes(const std::uint8_t* layer0) {
         if (ux < 0 || uy < 0 || ux >= width_ || uy >= height_ || !geometric(ux, uy, m)) continue;
         const int u = v - offset_[m];
         if (u == goal_) continue;
-        auto& r = rhs_[static_cast<size_t>(u)];
+        auto& r = nodes_[static_cast<size_t>(u)].rhs;
         const double len = moves::length(m), was = r;
         if (!now_blocked) {  // c_old = inf > c_new
-          r = std::min(r, len + g_[i]);
-        } else if (r == len + g_[i]) {  // rhs(u) came through v
+          r = std::min(r, len + nodes_[i].g);
+        } else if (r == len + nodes_[i].g) {  // rhs(u) came through v
           r = best_successor(u, nullptr);
         }
         if (was == kInf && r < kInf) touched_.push_back(u);
@@ -309,7 +307,7 @@ void DStarLite::apply_changes(const std::uint8_t* layer0) {
 bool DStarLite::compute(const Termination& limit, long long& expansions, long long& generated,
                         const Stopwatch& clock) {
   const auto st = static_cast<size_t>(start_);
-  while (!heap_.empty() && (less(heap_[0].key, key_of(start_)) || rhs_[st] > g_[st])) {
+  while (!heap_.empty() && (less(heap_[0].key, key_of(start_)) || nodes_[st].rhs > nodes_[st].g)) {
     if (limit.max_expansions > 0 && expansions >= limit.max_expansions) return false;
     if (limit.max_time_ms > 0.0 && (expansions & 255) == 0 &&
         clock.elapsed_ms() > limit.max_time_ms)
@@ -323,8 +321,8 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
     }
     ++expansions;
     const int ux = u % width_, uy = u / width_;
-    if (g_[ui] > rhs_[ui]) {  // overconsistent: settle it
-      g_[ui] = rhs_[ui];
+    if (nodes_[ui].g > nodes_[ui].rhs) {  // overconsistent: settle it
+      nodes_[ui].g = nodes_[ui].rhs;
       heap_remove(u);
       if (map_[ui]) continue;  // edges into a blocked cell cost infinity
       for (int m = 0; m < dirs_; ++m) {
@@ -332,8 +330,8 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
         if (sx < 0 || sy < 0 || sx >= width_ || sy >= height_ || !geometric(sx, sy, m)) continue;
         const int s = u - offset_[m];
         if (s == goal_) continue;
-        auto& r = rhs_[static_cast<size_t>(s)];
-        const double c = moves::length(m) + g_[ui];
+        auto& r = nodes_[static_cast<size_t>(s)].rhs;
+        const double c = moves::length(m) + nodes_[ui].g;
         if (c < r) {
           if (r == kInf) touched_.push_back(s);
           r = c;
@@ -343,15 +341,15 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
         generated += !queued && pos_[static_cast<size_t>(s)] >= 0;
       }
     } else {  // underconsistent: raise it and repair the cells that relied on it
-      const double g_old = g_[ui];
-      g_[ui] = kInf;
+      const double g_old = nodes_[ui].g;
+      nodes_[ui].g = kInf;
       if (!map_[ui]) {
         for (int m = 0; m < dirs_; ++m) {
           const int sx = ux - moves::kDx[m], sy = uy - moves::kDy[m];
           if (sx < 0 || sy < 0 || sx >= width_ || sy >= height_ || !geometric(sx, sy, m)) continue;
           const int s = u - offset_[m];
           if (s == goal_) continue;
-          auto& r = rhs_[static_cast<size_t>(s)];
+          auto& r = nodes_[static_cast<size_t>(s)].rhs;
           // r was finite (g_old is), so s is listed in touched_ already.
           if (r == moves::length(m) + g_old) r = best_successor(s, nullptr);
           update_vertex(s);
@@ -381,7 +379,7 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
     for (int m = 0; m < dirs_; ++m) {
       if (!geometric(x, y, m)) continue;
       const int v = s + offset_[m];
-      const double c = cost(v, m) + g_[static_cast<size_t>(v)];
+      const double c = cost(v, m) + nodes_[static_cast<size_t>(v)].g;
       if (!(c <= best)) continue;
       const double h = moves::distance({x + moves::kDx[m], y + moves::kDy[m]}, goal, conn_);
       if (c < best || h < best_h || (h == best_h && v < at)) {
@@ -400,7 +398,7 @@ bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
     s = at;
   }
   // The path must cost what the search says the start is worth.
-  const double want = rhs_[static_cast<size_t>(start_)];
+  const double want = nodes_[static_cast<size_t>(start_)].rhs;
   return std::abs(out.cost - want) <= 1e-9 * (1.0 + want);
 }
 
@@ -460,12 +458,12 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     if (fresh_ && dirs_ == 4) {
       if (!fresh_compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
       const auto si = static_cast<size_t>(start_);
-      settled = rhs_[si] < kInf && g_[si] == rhs_[si];
+      settled = nodes_[si].rhs < kInf && nodes_[si].g == nodes_[si].rhs;
     }
     fresh_ = false;
     if (!settled) hand_over();  // a repair, or a fresh search that did not reach the start
     if (!settled && !compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
-    if (rhs_[static_cast<size_t>(start_)] == kInf) return finish(PlanStatus::no_path);
+    if (nodes_[static_cast<size_t>(start_)].rhs == kInf) return finish(PlanStatus::no_path);
     if (extract(req, out)) return finish(PlanStatus::found);
     restart(grid, layer0, req.start, req.goal, true);  // extraction failed: search afresh once
   }

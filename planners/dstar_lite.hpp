@@ -142,7 +142,10 @@ class DStarLite final : public Planner {
 
   int start_ = -1, goal_ = -1, last_ = -1;
   double km_ = 0.0;
-  std::vector<double> g_, rhs_;
+  struct Node {  // per cell, side by side: a search reads both
+    double g, rhs;
+  };
+  std::vector<Node> nodes_;
   std::vector<int> touched_;         // cells whose rhs became finite since the last restart
   bool touched_all_ = false;         // touched_ overflowed: the next restart resets everything
   std::vector<Entry> heap_;
