@@ -3,15 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "planners/grid_moves.hpp"
 
 namespace foresight::planners {
-
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}
 
 void DStarLite::clear() {
   active_ = false;

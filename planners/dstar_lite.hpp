@@ -79,6 +79,7 @@ class DStarLite final : public Planner {
   long long restarts() const { return restarts_; }
 
  private:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   struct Key {
     double k1, k2;
   };
@@ -98,7 +99,7 @@ class DStarLite final : public Planner {
   void apply_changes(const std::uint8_t* layer0);
   /// Cost of the move u -> v, m its direction code (infinite into a blocked cell).
   double cost(int v, int m) const {
-    return map_[static_cast<size_t>(v)] ? std::numeric_limits<double>::infinity() : moves::length(m);
+    return map_[static_cast<size_t>(v)] ? kInf : moves::length(m);
   }
   /// Whether the move from (x, y) in direction m stays on the grid and cuts no static corner.
   bool geometric(int x, int y, int m) const {
