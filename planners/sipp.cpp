@@ -22,7 +22,7 @@ void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
   s.stamp = generation_;
   if (one_byte_ && !near_.contains(x, y)) {
     s.count = 1;
-    s.first = {cell, x, y, 0, last_bytes_[c] ? last - 1 : kForever, -1, 0, 0.0, 0.0};
+    s.first = {cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0, 0.0, 0.0};
     return;
   }
   // A layer whose dynamic box misses the cell equals the static grid there:
@@ -111,7 +111,6 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   open_.clear();
   risk_ = &risk;
   last_layer_ = risk.layers() - 1;
-  last_bytes_ = risk.layer(last_layer_);
   one_byte_ = !risk.has_cost() && last_layer_ > 0;
   layers_.resize(static_cast<size_t>(risk.layers()));
   boxes_.resize(static_cast<size_t>(risk.layers()));
@@ -206,7 +205,7 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
       Slot& sb = slot(b, bx, by);
       for (int j = 0; j < sb.count; ++j) {
         const int nid = interval_id(sb, b, j);
-        State& nb = j == 0 ? sb.first : extra_[static_cast<size_t>(nid - cells_)];  // insert() grows labels_ only
+        State& nb = state(nid);  // insert() grows labels_ only
         const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
         if (t0 > here.hi + 1) break;                // later intervals start later still
         if (t0 > nb.hi) continue;

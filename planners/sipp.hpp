@@ -160,9 +160,8 @@ class Sipp final : public Planner {
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
-  const std::uint8_t* last_bytes_ = nullptr;  // its last layer
   int start_ = 0;                             // this call's start cell (free at layer 0)
-  bool one_byte_ = false;                     // no risk cost and more than one layer: see slot()
+  bool one_byte_ = false;                     // no risk cost and more than one layer: see compute_intervals()
   std::vector<RiskMap::Box> boxes_;           // its layers' dynamic boxes: outside, the layer is static
   RiskMap::Box near_;                         // the union of those boxes but the last layer's
   int last_layer_ = 0;                        // layers of this call - 1
