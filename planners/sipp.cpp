@@ -22,7 +22,7 @@ void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
   s.stamp = generation_;
   if (one_byte_ && !near_.contains(x, y)) {
     s.count = 1;
-    s.first = {cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0, 0.0, 0.0};
+    s.first = {cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0};
     return;
   }
   // A layer whose dynamic box misses the cell equals the static grid there:
@@ -31,7 +31,7 @@ void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
   s.count = 0;
   s.more = cells_ + static_cast<int>(extra_.size());
   auto add = [&](int lo, int hi, double cost) {
-    const State st{cell, x, y, lo, hi, -1, 0, 0.0, cost};
+    const State st{cell, x, y, lo, hi, -1, cost};
     if (s.count++ == 0)
       s.first = st;
     else
@@ -82,8 +82,6 @@ bool Sipp::insert_among(int id, State& st, int t, double c, int parent) {
   }
   labels_.push_back({id, t, parent, st.head, c, 0});
   st.head = static_cast<int>(labels_.size()) - 1;
-  st.head_t = tc;
-  st.head_c = c;
   return true;
 }
 

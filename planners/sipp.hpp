@@ -55,7 +55,7 @@
 // the start cell. The path lists every tick, waits included.
 //
 // Parameter: wait_cost >= 0 (default 1), as in space-time A*.
-// Memory: one 64-byte slot per map cell, holding its first safe interval
+// Memory: one 48-byte slot per map cell, holding its first safe interval
 // and stamped per call; the further intervals and the labels in two pools
 // cleared per call (capacity reused); the open list is a binary heap with
 // the best new label held beside it (moves::OpenList), capacity reused.
@@ -93,8 +93,6 @@ class Sipp final : public Planner {
     int x, y;    // the cell's coordinates (no division per expansion)
     int lo, hi;  // ticks - t0, hi = kForever when unbounded
     int head;    // its newest label, -1 when none
-    int head_t;  // that label's arrival tick, clamped to the last layer
-    double head_c;  // and its cost (a copy: the dominance test reads no label)
     double cost; // risk cost per tick in this interval (0 without risk_cost)
   };
   struct Label {  // an arrival (tick, cost) in a state: the search's node
@@ -115,7 +113,7 @@ class Sipp final : public Planner {
     int more = 0;   // state id of its second interval, when count > 1
     State first{};  // its first interval
   };
-  static_assert(sizeof(Slot) == 64, "one cache line per cell");
+  static_assert(sizeof(Slot) == 48, "three slots in two cache lines");
   State& state(int id) {
     return id < cells_ ? slots_[static_cast<size_t>(id)].first : extra_[static_cast<size_t>(id - cells_)];
   }
@@ -134,15 +132,14 @@ class Sipp final : public Planner {
   /// Adds the label (t, c) from `parent` to state `id`, st, unless a label
   /// there dominates it; drops the open labels it dominates. True when added.
   bool insert(int id, State& st, int t, double c, int parent) {
-    const int tc = std::min(t, last_layer_);
     if (st.head >= 0) {  // the newest label, most often the one that dominates, checked here
-      if (st.head_t <= tc && st.head_c + (wait_cost_ + st.cost) * (tc - st.head_t) <= c + kEps) return false;
+      const Label& o = labels_[static_cast<size_t>(st.head)];
+      const int to = std::min(o.t, last_layer_), tc = std::min(t, last_layer_);
+      if (to <= tc && o.c + (wait_cost_ + st.cost) * (tc - to) <= c + kEps) return false;
       return insert_among(id, st, t, c, parent);
     }
     labels_.push_back({id, t, parent, -1, c, 0});  // the interval's first label
     st.head = static_cast<int>(labels_.size()) - 1;
-    st.head_t = tc;
-    st.head_c = c;
     return true;
   }
   bool insert_among(int id, State& st, int t, double c, int parent);
