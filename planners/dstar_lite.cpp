@@ -18,6 +18,7 @@ void DStarLite::clear() {
   static_.clear();
   map_.clear();
   seen_.clear();
+  next_.clear();
   seen_gen_ = 0;
   open_in_lists_ = false;
 }
@@ -165,6 +166,7 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
     seen_.assign(n, 0);
     seen_gen_ = 0;
   }
+  if (next_.size() != n) next_.assign(n, 0);
   start_ = last_ = grid.index(start);
   goal_ = grid.index(goal);
   km_ = 0.0;
@@ -180,23 +182,15 @@ void DStarLite::restart(const Grid& grid, const std::uint8_t* layer0, Cell start
 bool DStarLite::changes_exceed(const std::uint8_t* layer0, size_t limit) const {
   const auto n = static_cast<size_t>(cells_);
   const std::uint8_t* const seen = map_.data();
-  constexpr std::uint64_t kLow = 0x0101010101010101ull;
+  // Blocks of 512 cells, counted by a loop the compiler vectorises; the
+  // limit is checked after each block.
   size_t changed = 0, i = 0;
-  // Eight cells a word, without branches: the nonzero bytes of a ^ b are the
-  // changed cells; each byte's bits are folded into its lowest, and the
-  // multiplication sums those (at most 8) into the top byte. The limit is
-  // checked every 64 words.
-  while (i + 8 <= n) {
-    const size_t end = std::min((n & ~size_t{7}), i + 512);
-    for (; i < end; i += 8) {
-      std::uint64_t a = 0, b = 0;
-      std::memcpy(&a, seen + i, 8);
-      std::memcpy(&b, layer0 + i, 8);
-      std::uint64_t x = a ^ b;
-      x |= x >> 4;
-      x |= x >> 2;
-      x |= x >> 1;
-      changed += static_cast<size_t>(((x & kLow) * kLow) >> 56);
+  for (; i + 512 <= n; i += 512) {
+    for (size_t k = i; k < i + 512; k += 128) {
+      std::uint8_t block = 0;  // at most 128: byte lanes suffice
+      for (size_t j = k; j < k + 128; ++j)
+        block = static_cast<std::uint8_t>(block + (seen[j] != layer0[j]));
+      changed += block;
     }
     if (changed > limit) return true;
   }
@@ -246,6 +240,7 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
       if (s == goal_ || nodes_[si].g != kInf || !(c < nodes_[si].rhs)) continue;
       if (nodes_[si].rhs == kInf) touched_.push_back(s);
       nodes_[si].rhs = c;
+      next_[si] = static_cast<std::uint8_t>(m);  // s's best move so far: to u
       // f stays (h one less: towards the start) or grows by 2.
       (std::abs(px - sx) + std::abs(py - sy) < hu ? level_ : next_level_).push_back(s);
       ++generated;
@@ -356,6 +351,20 @@ bool DStarLite::compute(const Termination& limit, long long& expansions, long lo
   return true;
 }
 
+void DStarLite::follow_moves(const PlanRequest& req, PlanResult& out) {
+  out.path.clear();
+  int s = start_, x = req.start.x, y = req.start.y;
+  out.path.push_back({req.start, req.t0});
+  while (s != goal_) {  // g falls by 1 a step: at most rhs(start) steps
+    const int m = next_[static_cast<size_t>(s)];
+    s += offset_[m];
+    x += moves::kDx[m];
+    y += moves::kDy[m];
+    out.path.push_back({{x, y}, req.t0 + static_cast<int>(out.path.size())});
+  }
+  out.cost = static_cast<double>(out.path.size() - 1);
+}
+
 bool DStarLite::extract(const PlanRequest& req, PlanResult& out) {
   out.path.clear();
   out.cost = 0.0;
@@ -459,6 +468,10 @@ void DStarLite::solve(const PlanRequest& req, const RiskMap& risk, const Termina
     if (!settled) hand_over();  // a repair, or a fresh search that did not reach the start
     if (!settled && !compute(limit, expansions, generated, clock)) return finish(PlanStatus::limit_reached);
     if (nodes_[static_cast<size_t>(start_)].rhs == kInf) return finish(PlanStatus::no_path);
+    if (settled) {  // the fresh search's own moves, 1 each, lead from the start to the goal
+      follow_moves(req, out);
+      return finish(PlanStatus::found);
+    }
     if (extract(req, out)) return finish(PlanStatus::found);
     restart(grid, layer0, req.start, req.goal, true);  // extraction failed: search afresh once
   }

@@ -13,10 +13,12 @@
 // octile (8) distance, km the key modifier that grows by h(last, start)
 // when the robot moves, so the queue need not be reordered.
 //
-// Between calls: layer 0 is compared with the map the search last saw,
-// eight bytes at a time; for each changed cell v the edges u -> v into it
-// change and rhs(u) is repaired by Fig. 4's rule (lower it when the edge got
-// cheaper, recompute it when the edge it came through got dearer). A new
+// Between calls: layer 0 is compared with the map the search last saw (the
+// changed cells counted by a loop the compiler vectorises, the restart limit
+// checked every 512 cells; then the changes found eight bytes at a time);
+// for each changed cell v the edges u -> v into it change and rhs(u) is
+// repaired by Fig. 4's rule (lower it when the edge got cheaper, recompute
+// it when the edge it came through got dearer). A new
 // grid (another size, connectivity or static map), a new goal or clear()
 // restarts the search.
 //
@@ -32,7 +34,10 @@
 // rhs(start). This guards against the oscillation of D* Lite's extraction
 // after many changes: if the walk revisits a cell, dead-ends or costs more,
 // the search restarts from scratch once; if that fails too the result is
-// no_path, never a loop.
+// no_path, never a loop. After a fresh 4-connected search that settled the
+// start (below), the path instead follows from each cell the move that gave
+// it its rhs (one byte per cell, written by that search): g falls by 1 a
+// step, so it is optimal by construction and no neighbour is scanned.
 //
 // Restart: when more than restart_fraction of the cells changed since the
 // last call, the search starts afresh instead of repairing (many changes
@@ -115,6 +120,9 @@ class DStarLite final : public Planner {
   bool compute(const Termination& limit, long long& expansions, long long& generated,
                const Stopwatch& clock);
   bool extract(const PlanRequest& req, PlanResult& out);
+  /// The path of a fresh 4-connected search that settled the start: from
+  /// each cell the move that last lowered its rhs (next_), cost 1 a step.
+  void follow_moves(const PlanRequest& req, PlanResult& out);
   /// The first search after restart(), 4-connected: a backward A* with a
   /// bucket queue; leaves the open cells in its lists (hand_over). False at a limit.
   bool fresh_compute(const Termination& limit, long long& expansions, long long& generated,
@@ -152,6 +160,7 @@ class DStarLite final : public Planner {
   std::vector<Entry> heap_;
   std::vector<int> pos_;             // index in heap_, -1 when not queued
   std::vector<std::uint32_t> seen_;  // path extraction stamps
+  std::vector<std::uint8_t> next_;   // per cell: the move of a fresh search that set its rhs
   std::uint32_t seen_gen_ = 0;
   long long restarts_ = 0;
   double restart_fraction_;
