@@ -17,22 +17,27 @@ void Sipp::clear() {
 }
 
 void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
-  const auto c = static_cast<size_t>(cell);
-  const int last = last_layer_;
   s.stamp = generation_;
   if (one_byte_ && !near_.contains(x, y)) {
-    s.count = 1;
-    s.first = {cell, x, y, 0, layers_[static_cast<size_t>(last)][c] ? last - 1 : kForever, -1, 0.0};
+    const int last = last_layer_;
+    const bool blocked_last = layers_[static_cast<size_t>(last)][static_cast<size_t>(cell)] != 0;
+    s.first = {0, blocked_last ? last - 1 : kForever, -1, 1, 0.0};
     return;
   }
+  scan_layers(s, cell, x, y);
+}
+
+void Sipp::scan_layers(Slot& s, int cell, int x, int y) {
+  const auto c = static_cast<size_t>(cell);
+  const int last = last_layer_;
   // A layer whose dynamic box misses the cell equals the static grid there:
   // free (the search skips static cells) at cost 0.
   const bool costs = risk_->has_cost();
-  s.count = 0;
+  int count = 0;
   s.more = cells_ + static_cast<int>(extra_.size());
   auto add = [&](int lo, int hi, double cost) {
-    const State st{cell, x, y, lo, hi, -1, cost};
-    if (s.count++ == 0)
+    const State st{lo, hi, -1, 0, cost};
+    if (count++ == 0)
       s.first = st;
     else
       extra_.push_back(st);
@@ -54,13 +59,14 @@ void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
     }
   }
   if (lo >= 0) add(lo, kForever, run_cost);
+  s.first.count = count;
 }
 
-bool Sipp::insert_among(int id, State& st, int t, double c, int parent) {
+bool Sipp::insert_among(int id, int cell, State& st, int t, double c, int parent,
+                        double per_tick) {
   // Beyond the last layer the problem is static: times compare clamped.
   const int last = last_layer_;
   const int tc = std::min(t, last);
-  const double per_tick = wait_cost_ + st.cost;  // waiting in this interval
   auto dominates = [&](int t1, double c1, int t2, double c2) {
     return t1 <= t2 && c1 + per_tick * (t2 - t1) <= c2 + kEps;
   };
@@ -80,7 +86,7 @@ bool Sipp::insert_among(int id, State& st, int t, double c, int parent) {
       link = &o.next;
     }
   }
-  labels_.push_back({id, t, parent, st.head, c, 0});
+  labels_.push_back({id, cell, t, parent, st.head, 0, c});
   st.head = static_cast<int>(labels_.size()) - 1;
   return true;
 }
@@ -100,6 +106,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
     cells_ = n;
     generation_ = 0;
   }
+  row_of_ = moves::RowOf::of(grid.width(), n);
   if (++generation_ == 0) {  // wrapped: clear the stamps once
     for (Slot& sl : slots_) sl.stamp = 0;
     generation_ = 1;
@@ -124,13 +131,15 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   // run, from which it stays free (its unbounded safe interval, which the
   // risk cost may split into several intervals of constant cost).
   const Slot& gs = slot(goal, req.goal.x, req.goal.y);
-  if (gs.count == 0 || state(interval_id(gs, goal, gs.count - 1)).hi != kForever)
+  const int goal_count = gs.first.count;
+  if (goal_count == 0 || state(interval_id(gs, goal, goal_count - 1)).hi != kForever)
     return finish(PlanStatus::no_path);
-  int goal_lo = state(interval_id(gs, goal, gs.count - 1)).lo;
-  for (int j = gs.count - 1; j > 0 && state(interval_id(gs, goal, j - 1)).hi + 1 == goal_lo; --j)
+  int goal_lo = state(interval_id(gs, goal, goal_count - 1)).lo;
+  for (int j = goal_count - 1; j > 0 && state(interval_id(gs, goal, j - 1)).hi + 1 == goal_lo; --j)
     goal_lo = state(interval_id(gs, goal, j - 1)).lo;
   goal_lo = std::max(goal_lo, 1);
-  insert(start, slot(start, req.start.x, req.start.y).first, 0, 0.0, -1);  // its first interval starts at 0
+  State& first = slot(start, req.start.x, req.start.y).first;  // the start's interval starts at 0
+  insert(start, start, first, 0, 0.0, -1, wait_cost_ + first.cost);
   const bool eight = grid.connectivity() == Connectivity::eight;
   PlanStatus status;
   if (risk.has_cost())
@@ -148,7 +157,7 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
   const Grid& grid = risk.grid();
   const int w = grid.width(), h = grid.height();
   constexpr Connectivity conn = kDirs == 8 ? Connectivity::eight : Connectivity::four;
-  const double w1 = std::min(wait_cost_, 1.0);
+  const double wait = wait_cost_, w1 = std::min(wait, 1.0);
   // Pushes the newest label, (t, c) at cell (cx, cy).
   auto push = [&](int cx, int cy, int t, double c) {
     const double hv = moves::timed_bound(moves::distance({cx, cy}, req.goal, conn), goal_lo - t, w1);
@@ -167,14 +176,14 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
     const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
     if (cur.flags != 0) continue;                        // closed, or dominated while open
     const State here = state(cur.state);  // a copy: slot() may grow extra_
-    if (here.cell == goal && cur.t >= goal_lo) {
+    if (cur.cell == goal && cur.t >= goal_lo) {
       // Walk back: a label's cell is held from its arrival tick until the
       // tick before its successor's arrival (waits), entered by one move.
       out.path.resize(static_cast<size_t>(cur.t) + 1);
       int k = cur.t;
       for (int l = id; l >= 0; l = labels_[static_cast<size_t>(l)].parent) {
         const Label& lb = labels_[static_cast<size_t>(l)];
-        const Cell c = grid.cell(state(lb.state).cell);
+        const Cell c = grid.cell(lb.cell);
         for (; k >= lb.t; --k) out.path[static_cast<size_t>(k)] = {c, req.t0 + k};
       }
       out.cost = cur.c;
@@ -188,8 +197,8 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
     labels_[static_cast<size_t>(id)].flags = kClosed;
     ++expansions;
 
-    const int a = here.cell, x = here.x, y = here.y;
-    const double wait_here = wait_cost_ + (kCost ? here.cost : 0.0);
+    const int a = cur.cell, y = row_of_(a), x = a - y * w;
+    const double wait_here = kCost ? wait + here.cost : wait;
     // One move, direction m (moves::kDx, kDy), unrolled with constant offsets.
     auto move = [&]<int m>() {
       constexpr int dx = moves::kDx[m], dy = moves::kDy[m];
@@ -201,9 +210,11 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
       if (grid.blocked(b)) return;
       constexpr double len = m < 4 ? 1.0 : kSqrt2;
       Slot& sb = slot(b, bx, by);
-      for (int j = 0; j < sb.count; ++j) {
+      for (int j = 0; j < sb.first.count; ++j) {
+        // Interval j of b, state nid: the slot's first, then extra_'s
+        // (insert() grows labels_ only).
         const int nid = interval_id(sb, b, j);
-        State& nb = state(nid);  // insert() grows labels_ only
+        State& nb = j == 0 ? sb.first : extra_[static_cast<size_t>(nid - cells_)];
         const int t0 = std::max(cur.t + 1, nb.lo);  // earliest arrival in this interval
         if (t0 > here.hi + 1) break;                // later intervals start later still
         if (t0 > nb.hi) continue;
@@ -215,13 +226,13 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
         const int t1 = kCost && here.cost < nb.cost
                            ? std::min({here.hi + 1, nb.hi, std::max(t0, last_layer_)})
                            : t0;
-        const double nb_cost = kCost ? nb.cost : 0.0;
         for (int t = t0; t <= t1; ++t) {
           // Leaving at the last safe tick of a: the swap rule may forbid it
           // (a is free until here.hi, so it can only bite after).
           if (t > here.hi && risk.blocked(a, t) && risk.blocked(b, t - 1)) continue;
-          const double c = cur.c + wait_here * (t - 1 - cur.t) + len + nb_cost;
-          if (!insert(nid, nb, t, c, id)) continue;
+          double c = cur.c + wait_here * (t - 1 - cur.t) + len;
+          if constexpr (kCost) c += nb.cost;
+          if (!insert(nid, b, nb, t, c, id, kCost ? wait + nb.cost : wait)) continue;
           push(bx, by, t, c);
           ++generated;
         }
@@ -235,13 +246,13 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
     if (kCost && here.hi != kForever) {
       const Slot& sa = slots_[static_cast<size_t>(a)];
       const int j = cur.state < cells_ ? 1 : cur.state - sa.more + 2;  // the next interval's index
-      if (j < sa.count) {
+      if (j < sa.first.count) {
         const int nid = interval_id(sa, a, j);
         State& next = state(nid);
         if (next.lo == here.hi + 1) {
           const int t = here.hi + 1;
-          const double c = cur.c + (wait_cost_ + here.cost) * (t - 1 - cur.t) + wait_cost_ + next.cost;
-          if (insert(nid, next, t, c, id)) {
+          const double c = cur.c + wait_here * (t - 1 - cur.t) + wait + next.cost;
+          if (insert(nid, a, next, t, c, id, wait + next.cost)) {
             push(x, y, t, c);
             ++generated;
           }

@@ -55,8 +55,9 @@
 // the start cell. The path lists every tick, waits included.
 //
 // Parameter: wait_cost >= 0 (default 1), as in space-time A*.
-// Memory: one 48-byte slot per map cell, holding its first safe interval
-// and stamped per call; the further intervals and the labels in two pools
+// Memory: one 32-byte slot per map cell, holding its first safe interval
+// and stamped per call (a label holds its cell, so the slot need not); the
+// further intervals (24 B) and the labels (32 B) in two pools
 // cleared per call (capacity reused); the open list is a binary heap with
 // the best new label held beside it (moves::OpenList), capacity reused.
 // Safe intervals are read only where a layer can differ from the static
@@ -89,19 +90,19 @@ class Sipp final : public Planner {
   static constexpr int kForever = 1 << 29;
   static constexpr double kEps = 1e-9;  // cost slack in the dominance test
   struct State {  // one safe interval of one cell
-    int cell;
-    int x, y;    // the cell's coordinates (no division per expansion)
-    int lo, hi;  // ticks - t0, hi = kForever when unbounded
-    int head;    // its newest label, -1 when none
-    double cost; // risk cost per tick in this interval (0 without risk_cost)
+    int lo, hi;   // ticks - t0, hi = kForever when unbounded
+    int head;     // its newest label, -1 when none
+    int count;    // a cell's first interval (in its slot): the cell's safe intervals
+    double cost;  // risk cost per tick in this interval (0 without risk_cost)
   };
   struct Label {  // an arrival (tick, cost) in a state: the search's node
     int state;
+    int cell;    // the state's cell
     int t;       // arrival tick - t0
     int parent;  // label of the predecessor, -1 at the start
     int next;    // next label of the same state, -1 at the end
-    double c;    // cost from the start
     std::uint8_t flags;  // kClosed | kDead (dominated while open)
+    double c;    // cost from the start
   };
   static constexpr std::uint8_t kClosed = 1, kDead = 2;
   // State ids: the first safe interval of cell c is state c, held in its
@@ -109,11 +110,10 @@ class Sipp final : public Planner {
   // follow one another there.
   struct Slot {  // per cell: its intervals, computed in generation `stamp`
     std::uint32_t stamp = 0;
-    int count = 0;  // safe intervals of the cell
-    int more = 0;   // state id of its second interval, when count > 1
-    State first{};  // its first interval
+    int more = 0;   // state id of its second interval, when first.count > 1
+    State first{};  // its first interval; first.count: its intervals
   };
-  static_assert(sizeof(Slot) == 48, "three slots in two cache lines");
+  static_assert(sizeof(Slot) == 32, "two slots in a cache line");
   State& state(int id) {
     return id < cells_ ? slots_[static_cast<size_t>(id)].first : extra_[static_cast<size_t>(id - cells_)];
   }
@@ -127,22 +127,27 @@ class Sipp final : public Planner {
   /// last (often the only one stamped far from the robot): one byte decides
   /// its single interval.
   void compute_intervals(Slot& s, int cell, int x, int y);
+  /// compute_intervals() for a cell in near_ or with risk costs: reads
+  /// every layer. Out of line, so that compute_intervals() stays small (its
+  /// far-cell path saves few registers; measured: 4 % fewer instructions).
+  [[gnu::noinline]] void scan_layers(Slot& s, int cell, int x, int y);
   /// Id of interval j (0 .. count - 1) of the cell of slot s (state id `cell` for j = 0).
   static int interval_id(const Slot& s, int cell, int j) { return j == 0 ? cell : s.more + j - 1; }
-  /// Adds the label (t, c) from `parent` to state `id`, st, unless a label
-  /// there dominates it; drops the open labels it dominates. True when added.
-  bool insert(int id, State& st, int t, double c, int parent) {
+  /// Adds the label (t, c) from `parent` to state `id` of `cell`, st, unless
+  /// a label there dominates it; drops the open labels it dominates. True
+  /// when added. per_tick: the cost of waiting a tick in st (wait_cost_ + st.cost).
+  bool insert(int id, int cell, State& st, int t, double c, int parent, double per_tick) {
     if (st.head >= 0) {  // the newest label, most often the one that dominates, checked here
       const Label& o = labels_[static_cast<size_t>(st.head)];
       const int to = std::min(o.t, last_layer_), tc = std::min(t, last_layer_);
-      if (to <= tc && o.c + (wait_cost_ + st.cost) * (tc - to) <= c + kEps) return false;
-      return insert_among(id, st, t, c, parent);
+      if (to <= tc && o.c + per_tick * (tc - to) <= c + kEps) return false;
+      return insert_among(id, cell, st, t, c, parent, per_tick);
     }
-    labels_.push_back({id, t, parent, -1, c, 0});  // the interval's first label
+    labels_.push_back({id, cell, t, parent, -1, 0, c});  // the interval's first label
     st.head = static_cast<int>(labels_.size()) - 1;
     return true;
   }
-  bool insert_among(int id, State& st, int t, double c, int parent);
+  bool insert_among(int id, int cell, State& st, int t, double c, int parent, double per_tick);
   /// The search from the start's label, `kDirs` moves, risk costs when
   /// kCost; the status and the counts in `out`.
   template <int kDirs, bool kCost>
@@ -152,6 +157,7 @@ class Sipp final : public Planner {
   double wait_cost_;
   std::uint32_t generation_ = 0;
   int cells_ = 0;              // cells of the grid of the slots
+  moves::RowOf row_of_;        // its rows, without a division
   std::vector<Slot> slots_;    // per cell
   std::vector<State> extra_;   // the second and later intervals of the cells
   std::vector<Label> labels_;
