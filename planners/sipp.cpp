@@ -173,9 +173,21 @@ PlanStatus Sipp::search(const PlanRequest& req, const RiskMap& risk, const Termi
 
   while (!open_.empty()) {
     const int id = static_cast<int>(open_.pop().node);
-    const Label cur = labels_[static_cast<size_t>(id)];  // a copy: insert() may grow the pool
-    if (cur.flags != 0) continue;                        // closed, or dominated while open
-    const State here = state(cur.state);  // a copy: slot() may grow extra_
+    // Copies, field by field: insert() may grow the pool and slot() extra_;
+    // and the label and its state were often written just before (the label
+    // pushed last comes out first), so each field is read as it was stored:
+    // a wider read of several narrower stores stalls.
+    const Label& lr = labels_[static_cast<size_t>(id)];
+    if (lr.flags != 0) continue;  // closed, or dominated while open
+    const struct {
+      int state, cell, t;
+      double c;
+    } cur{lr.state, lr.cell, lr.t, lr.c};
+    const State& sr = state(cur.state);
+    const struct {
+      int hi;
+      double cost;
+    } here{sr.hi, sr.cost};
     if (cur.cell == goal && cur.t >= goal_lo) {
       // Walk back: a label's cell is held from its arrival tick until the
       // tick before its successor's arrival (waits), entered by one move.

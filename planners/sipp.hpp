@@ -101,10 +101,13 @@ class Sipp final : public Planner {
     int t;       // arrival tick - t0
     int parent;  // label of the predecessor, -1 at the start
     int next;    // next label of the same state, -1 at the end
-    std::uint8_t flags;  // kClosed | kDead (dominated while open)
+    // kClosed | kDead (dominated while open). Four bytes, not one: with a
+    // byte, SIPP ran 3-4 % slower (BM_SippOverSpaceTimeAStarReach), most
+    // likely as a byte store and a wider read of the same label met.
+    std::uint32_t flags;
     double c;    // cost from the start
   };
-  static constexpr std::uint8_t kClosed = 1, kDead = 2;
+  static constexpr std::uint32_t kClosed = 1, kDead = 2;
   // State ids: the first safe interval of cell c is state c, held in its
   // slot; a cell's further intervals are states n + i, extra_[i], and
   // follow one another there.

@@ -30,6 +30,10 @@
 //   within the robot's reach from (1,1) (RiskMap::set_reach), as a trial
 //   builds them for these planners; the same answers, since a search from
 //   the reach's origin reads only what the reach keeps exact.
+// BM_SippOverSpaceTimeAStarReach/H: both of the above on the same map in
+//   every iteration (the order alternating), each call timed; counters
+//   sipp_us and sta_us (per query) and ratio (SIPP's time over space-time
+//   A*'s), a ratio taken within one process.
 // BM_WaitCorridorSpaceTimeAStar/T/C, BM_WaitCorridorSipp/T/C: a wait-heavy
 //   query (wait_corridor below): a 16 x 16 room opening into a corridor of
 //   48 cells whose 25th cell is crossed by traffic (blocked) during ticks
@@ -41,6 +45,7 @@
 //   cost more per tick and are not dominated). Counters: expansions, cost.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <optional>
 
 #include <boost/random/bernoulli_distribution.hpp>
@@ -232,6 +237,44 @@ BENCHMARK(BM_SpaceTimeAStarReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond
 
 void BM_SippReach(benchmark::State& state) { timed_queries<Sipp>(state, true); }
 BENCHMARK(BM_SippReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+// Both planners on the same query in every iteration, the order alternating,
+// each call timed by the steady clock: their ratio from one process and one
+// stretch of time (timings vary between processes by 15-30 % on a shared
+// machine, which two separate benchmarks cannot cancel).
+void BM_SippOverSpaceTimeAStarReach(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const auto maps = timed_maps(static_cast<int>(state.range(0)), true);
+  Sipp sipp;
+  SpaceTimeAStar sta;
+  PlanResult res;
+  Clock::duration in_sipp{}, in_sta{};
+  size_t k = 0;
+  bool sipp_first = true;
+  for (auto _ : state) {
+    auto run = [&](Planner& p, Clock::duration& sum) {
+      const auto t0 = Clock::now();
+      p.solve({kStart, kGoal, 0}, maps[k], {}, res);
+      benchmark::DoNotOptimize(res.path.data());
+      sum += Clock::now() - t0;
+    };
+    if (sipp_first) {
+      run(sipp, in_sipp);
+      run(sta, in_sta);
+    } else {
+      run(sta, in_sta);
+      run(sipp, in_sipp);
+    }
+    sipp_first = !sipp_first;
+    k = (k + 1) % maps.size();
+  }
+  const auto n = static_cast<double>(state.iterations());
+  const auto us = [](Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); };
+  state.counters["sipp_us"] = us(in_sipp) / n;
+  state.counters["sta_us"] = us(in_sta) / n;
+  state.counters["ratio"] = us(in_sipp) / us(in_sta);
+}
+BENCHMARK(BM_SippOverSpaceTimeAStarReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 
 // ---- a wait-heavy query: a corridor crossed by traffic ----------------------
