@@ -19,9 +19,8 @@ void Sipp::clear() {
 void Sipp::compute_intervals(Slot& s, int cell, int x, int y) {
   s.stamp = generation_;
   if (one_byte_ && !near_.contains(x, y)) {
-    const int last = last_layer_;
-    const bool blocked_last = layers_[static_cast<size_t>(last)][static_cast<size_t>(cell)] != 0;
-    s.first = {0, blocked_last ? last - 1 : kForever, -1, 1, 0.0};
+    const bool blocked_last = last_map_[static_cast<size_t>(cell)] != 0;
+    s.first = {0, blocked_last ? last_layer_ - 1 : kForever, -1, 1, 0.0};
     return;
   }
   scan_layers(s, cell, x, y);
@@ -120,6 +119,7 @@ void Sipp::solve(const PlanRequest& req, const RiskMap& risk, const Termination&
   layers_.resize(static_cast<size_t>(risk.layers()));
   boxes_.resize(static_cast<size_t>(risk.layers()));
   near_ = {};
+  last_map_ = risk.layer(last_layer_);
   for (int k = 0; k < risk.layers(); ++k) {
     layers_[static_cast<size_t>(k)] = risk.layer(k);
     const RiskMap::Box& b = boxes_[static_cast<size_t>(k)] = risk.dynamic_box(k);

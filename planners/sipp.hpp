@@ -165,6 +165,7 @@ class Sipp final : public Planner {
   std::vector<State> extra_;   // the second and later intervals of the cells
   std::vector<Label> labels_;
   std::vector<const std::uint8_t*> layers_;  // the RiskMap's layers, for this call
+  const std::uint8_t* last_map_ = nullptr;     // layers_'s last: a far cell's one read, a load less
   const RiskMap* risk_ = nullptr;             // the RiskMap of this call (its costs)
   int start_ = 0;                             // this call's start cell (free at layer 0)
   bool one_byte_ = false;                     // no risk cost and more than one layer: see compute_intervals()
