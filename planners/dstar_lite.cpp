@@ -207,6 +207,8 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
   level_.push_back(goal_);
   open_in_lists_ = true;
   const int sx = start_ % width_, sy = start_ / width_;
+  const long long max_exp = limit.max_expansions;
+  const bool timed_limit = limit.max_time_ms > 0.0;
   for (;;) {
     if (level_.empty()) {
       if (next_level_.empty()) break;
@@ -218,9 +220,8 @@ bool DStarLite::fresh_compute(const Termination& limit, long long& expansions,
       level_.pop_back();
       continue;
     }
-    if ((limit.max_expansions > 0 && expansions >= limit.max_expansions) ||
-        (limit.max_time_ms > 0.0 && (expansions & 255) == 0 &&
-         clock.elapsed_ms() > limit.max_time_ms)) {
+    if ((max_exp > 0 && expansions >= max_exp) ||
+        (timed_limit && (expansions & 255) == 0 && clock.elapsed_ms() > limit.max_time_ms)) {
       hand_over();
       return false;
     }
