@@ -15,6 +15,13 @@
 //   call searches afresh (a backward A* from the goal, as the snapshot
 //   trials of experiments/examples/dstar_lite.json mostly do): its cost per
 //   query against BM_AStarAfterChange's.
+// BM_DStarLiteOverAStarSnapshot: dstar_lite.json's snapshot configuration
+//   replayed: 8 worlds, each tick's snapshot map of a last_observation
+//   estimate, the robot stepping along A*'s path until it arrives (at most
+//   400 ticks); each iteration plans the next frame with both planners, the
+//   order alternating, each call timed. Counters: dstar_us, astar_us (mean
+//   per call), ratio (of the sums), median_ratio (of the medians per call),
+//   expansions per call of each, found, frames, restarts per call.
 // BM_SpaceTimeAStar/H, BM_Sipp/H: the paper's 200x200 configuration (8000
 //   static cells, 2000 axis_bounce obstacles, speeds 0.2..1), built through
 //   the plugin registry as planning_step_bench does; a UKF is warmed up for
@@ -45,7 +52,9 @@
 //   cost more per tick and are not dominated). Counters: expansions, cost.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <numeric>
 #include <optional>
 
 #include <boost/random/bernoulli_distribution.hpp>
@@ -145,6 +154,128 @@ void BM_DStarLiteAfresh(benchmark::State& state) {
   state.counters["restarts"] = static_cast<double>(d.restarts());
 }
 BENCHMARK(BM_DStarLiteAfresh)->Unit(benchmark::kMicrosecond);
+
+// ---- D* Lite against A* on the snapshot maps of replayed episodes ----------
+
+// dstar_lite.json's world (100 x 100, 2800 static cells, 200 axis_bounce
+// obstacles), a last_observation estimate of noisy measurements, and the
+// snapshot risk of each tick; the robot moves one step along A*'s path a
+// tick (waits when it finds none), as in a trial. kEpisodes worlds of
+// kTicks ticks each (fewer when the robot arrives); the frames are fixed, so
+// both planners see the same queries in the same order.
+struct Episode {
+  std::optional<worlds::World> world;  // the maps point at its grid
+  std::vector<Forecast> forecasts;     // and at these
+  std::vector<RiskMap> maps;
+  std::vector<Cell> robot;  // the query's start at each frame
+  Cell goal;
+};
+
+const std::vector<Episode>& snapshot_episodes() {
+  constexpr int kEpisodes = 8, kTicks = 400;
+  static const std::vector<Episode> episodes = [] {
+    std::vector<Episode> all(kEpisodes);
+    experiments::Plugins plugins;
+    experiments::register_builtin(plugins);
+    const json w = resolve_plugin("world", json::parse(R"({
+      "type": "random_grid", "width": 100, "height": 100, "static_obstacles": 2800,
+      "connectivity": 4, "require_path": true,
+      "dynamic_obstacles": {"type": "axis_bounce", "count": 200, "speed_min": 0.2,
+                            "speed_max": 1.0, "bounce_on_static": false}
+    })"),
+                                  Location{}, plugins.lookup());
+    const json sj = resolve_plugin("sensor", json{{"type", "gaussian_position"}, {"noise_std", 0.3}},
+                                   Location{}, plugins.lookup());
+    const SnapshotRisk model;
+    std::vector<Measurement> z;
+    AStar a;
+    PlanResult res;
+    for (int ep = 0; ep < kEpisodes; ++ep) {
+      Episode& e = all[static_cast<size_t>(ep)];
+      Rng world_rng = make_rng(derive_seed(kSeed, 0, ep, "world"));
+      Rng sensor_rng = make_rng(derive_seed(kSeed, 0, ep, "sensor"));
+      e.world.emplace(plugins.worlds.make(w)->generate(world_rng));
+      auto sensor = plugins.sensors.make(sj);
+      const auto est = plugins.estimators.make(
+          resolve_plugin("estimator", "last_observation", Location{}, plugins.lookup()));
+      est->reset({100, 100, static_cast<int>(e.world->obstacles().size()), 1.0, 0.3});
+      e.forecasts.reserve(kTicks);  // no reallocation: the maps keep pointers
+      Cell robot = e.world->start();
+      e.goal = e.world->goal();
+      for (int t = 0; t < kTicks && robot != e.goal; ++t) {
+        sensor->measure(*e.world, robot, sensor_rng, z);
+        est->step(t, z, nullptr);
+        est->forecast(0, e.forecasts.emplace_back());
+        e.maps.emplace_back();
+        model.build(e.world->grid(), e.forecasts.back(), e.maps.back());
+        e.robot.push_back(robot);
+        a.solve({robot, e.goal, 0}, e.maps.back(), {}, res);
+        if (res.status == PlanStatus::found && res.path.size() > 1) robot = res.path[1].cell;
+        e.world->step();
+      }
+    }
+    return all;
+  }();
+  return episodes;
+}
+
+// Each iteration plans the next frame with both (the order alternating),
+// each call timed; the episodes follow one another (D* Lite restarts on a
+// new world). Counters: dstar_us and astar_us (mean per
+// call), ratio (of the sums), median_ratio (of the medians per call),
+// frames, restarts (of D* Lite, per call).
+void BM_DStarLiteOverAStarSnapshot(benchmark::State& state) {
+  using Clock = std::chrono::steady_clock;
+  const std::vector<Episode>& episodes = snapshot_episodes();
+  DStarLite dstar;
+  AStar astar;
+  PlanResult res;
+  std::vector<double> t_dstar, t_astar;
+  long long x_dstar = 0, x_astar = 0, found = 0;
+  size_t ep = 0, k = 0, frames = 0;
+  for (const Episode& e : episodes) frames += e.maps.size();
+  bool dstar_first = true;
+  for (auto _ : state) {
+    const Episode& e = episodes[ep];
+    const PlanRequest req{e.robot[k], e.goal, 0};
+    auto run = [&](Planner& p, std::vector<double>& times, long long& expansions) {
+      const auto t0 = Clock::now();
+      p.solve(req, e.maps[k], {}, res);
+      benchmark::DoNotOptimize(res.path.data());
+      times.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      expansions += res.stats.expansions;
+    };
+    if (dstar_first) {
+      run(dstar, t_dstar, x_dstar);
+      run(astar, t_astar, x_astar);
+    } else {
+      run(astar, t_astar, x_astar);
+      run(dstar, t_dstar, x_dstar);
+    }
+    found += res.status == PlanStatus::found;
+    dstar_first = !dstar_first;
+    if (++k == e.maps.size()) {  // the next episode: a new world
+      k = 0;
+      ep = (ep + 1) % episodes.size();
+    }
+  }
+  auto sum = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); };
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const auto n = static_cast<double>(t_dstar.size());
+  state.counters["dstar_us"] = sum(t_dstar) / n;
+  state.counters["astar_us"] = sum(t_astar) / n;
+  state.counters["ratio"] = sum(t_dstar) / sum(t_astar);
+  state.counters["median_ratio"] = median(t_dstar) / median(t_astar);
+  state.counters["dstar_expansions"] = static_cast<double>(x_dstar) / n;
+  state.counters["astar_expansions"] = static_cast<double>(x_astar) / n;
+  state.counters["found"] = static_cast<double>(found) / n;
+  state.counters["frames"] = static_cast<double>(frames);
+  state.counters["restarts"] = static_cast<double>(dstar.restarts()) / n;
+}
+BENCHMARK(BM_DStarLiteOverAStarSnapshot)->Unit(benchmark::kMicrosecond);
 
 // ---- SIPP against space-time A* on the paper's 200x200 configuration --------
 
