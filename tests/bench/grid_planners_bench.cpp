@@ -200,6 +200,7 @@ const std::vector<Episode>& snapshot_episodes() {
           resolve_plugin("estimator", "last_observation", Location{}, plugins.lookup()));
       est->reset({100, 100, static_cast<int>(e.world->obstacles().size()), 1.0, 0.3});
       e.forecasts.reserve(kTicks);  // no reallocation: the maps keep pointers
+      e.maps.reserve(kTicks);
       Cell robot = e.world->start();
       e.goal = e.world->goal();
       for (int t = 0; t < kTicks && robot != e.goal; ++t) {
