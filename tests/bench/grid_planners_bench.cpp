@@ -39,8 +39,8 @@
 //   the reach's origin reads only what the reach keeps exact.
 // BM_SippOverSpaceTimeAStarReach/H: both of the above on the same map in
 //   every iteration (the order alternating), each call timed; counters
-//   sipp_us and sta_us (per query) and ratio (SIPP's time over space-time
-//   A*'s), a ratio taken within one process.
+//   sipp_us and sta_us (per query), ratio (SIPP's time over space-time
+//   A*'s) and median_ratio, ratios taken within one process.
 // BM_WaitCorridorSpaceTimeAStar/T/C, BM_WaitCorridorSipp/T/C: a wait-heavy
 //   query (wait_corridor below): a 16 x 16 room opening into a corridor of
 //   48 cells whose 25th cell is crossed by traffic (blocked) during ticks
@@ -56,6 +56,7 @@
 #include <chrono>
 #include <numeric>
 #include <optional>
+#include <string>
 
 #include <boost/random/bernoulli_distribution.hpp>
 
@@ -155,6 +156,67 @@ void BM_DStarLiteAfresh(benchmark::State& state) {
 }
 BENCHMARK(BM_DStarLiteAfresh)->Unit(benchmark::kMicrosecond);
 
+// ---- paired timing: two planners on the same queries ----------------------
+
+// Plans each query with both planners, the order alternating between
+// queries, and times every call by the steady clock, so that their ratio
+// comes from one process and one stretch of time (timings vary between
+// processes by 15-30 % on a shared machine, which two separate benchmarks
+// cannot cancel).
+class Paired {
+ public:
+  /// Plans `req` on `map` with a and b; the last result stays in result().
+  void solve(Planner& a, Planner& b, const PlanRequest& req, const RiskMap& map) {
+    if (a_first_) {
+      time(a, req, map, a_);
+      time(b, req, map, b_);
+    } else {
+      time(b, req, map, b_);
+      time(a, req, map, a_);
+    }
+    a_first_ = !a_first_;
+  }
+  /// Counters <a>_us and <b>_us (mean per call), ratio (a's total over b's)
+  /// and median_ratio (a's median call over b's).
+  void report(benchmark::State& state, const std::string& a, const std::string& b) const {
+    state.counters[a + "_us"] = sum(a_.us) / static_cast<double>(a_.us.size());
+    state.counters[b + "_us"] = sum(b_.us) / static_cast<double>(b_.us.size());
+    state.counters["ratio"] = sum(a_.us) / sum(b_.us);
+    state.counters["median_ratio"] = median(a_.us) / median(b_.us);
+  }
+  /// Expansions per call of a and of b.
+  double a_expansions() const { return per_call(a_); }
+  double b_expansions() const { return per_call(b_); }
+  const PlanResult& result() const { return res_; }
+
+ private:
+  struct Side {
+    std::vector<double> us;  // per call
+    long long expansions = 0;
+  };
+  void time(Planner& p, const PlanRequest& req, const RiskMap& map, Side& side) {
+    const auto t0 = std::chrono::steady_clock::now();
+    p.solve(req, map, {}, res_);
+    benchmark::DoNotOptimize(res_.path.data());
+    side.us.push_back(
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    side.expansions += res_.stats.expansions;
+  }
+  static double per_call(const Side& s) {
+    return static_cast<double>(s.expansions) / static_cast<double>(s.us.size());
+  }
+  static double sum(const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0);
+  }
+  static double median(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  }
+  Side a_, b_;
+  PlanResult res_;
+  bool a_first_ = true;
+};
+
 // ---- D* Lite against A* on the snapshot maps of replayed episodes ----------
 
 // dstar_lite.json's world (100 x 100, 2800 static cells, 200 axis_bounce
@@ -184,8 +246,8 @@ const std::vector<Episode>& snapshot_episodes() {
                             "speed_max": 1.0, "bounce_on_static": false}
     })"),
                                   Location{}, plugins.lookup());
-    const json sj = resolve_plugin("sensor", json{{"type", "gaussian_position"}, {"noise_std", 0.3}},
-                                   Location{}, plugins.lookup());
+    const json sensor_spec{{"type", "gaussian_position"}, {"noise_std", 0.3}};
+    const json sj = resolve_plugin("sensor", sensor_spec, Location{}, plugins.lookup());
     const SnapshotRisk model;
     std::vector<Measurement> z;
     AStar a;
@@ -220,61 +282,32 @@ const std::vector<Episode>& snapshot_episodes() {
   return episodes;
 }
 
-// Each iteration plans the next frame with both (the order alternating),
-// each call timed; the episodes follow one another (D* Lite restarts on a
-// new world). Counters: dstar_us and astar_us (mean per
-// call), ratio (of the sums), median_ratio (of the medians per call),
-// frames, restarts (of D* Lite, per call).
+// Each iteration plans the next frame with both (Paired); the episodes
+// follow one another (D* Lite restarts on a new world).
 void BM_DStarLiteOverAStarSnapshot(benchmark::State& state) {
-  using Clock = std::chrono::steady_clock;
   const std::vector<Episode>& episodes = snapshot_episodes();
   DStarLite dstar;
   AStar astar;
-  PlanResult res;
-  std::vector<double> t_dstar, t_astar;
-  long long x_dstar = 0, x_astar = 0, found = 0;
+  Paired paired;
+  long long found = 0, calls = 0;
   size_t ep = 0, k = 0, frames = 0;
   for (const Episode& e : episodes) frames += e.maps.size();
-  bool dstar_first = true;
   for (auto _ : state) {
     const Episode& e = episodes[ep];
-    const PlanRequest req{e.robot[k], e.goal, 0};
-    auto run = [&](Planner& p, std::vector<double>& times, long long& expansions) {
-      const auto t0 = Clock::now();
-      p.solve(req, e.maps[k], {}, res);
-      benchmark::DoNotOptimize(res.path.data());
-      times.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
-      expansions += res.stats.expansions;
-    };
-    if (dstar_first) {
-      run(dstar, t_dstar, x_dstar);
-      run(astar, t_astar, x_astar);
-    } else {
-      run(astar, t_astar, x_astar);
-      run(dstar, t_dstar, x_dstar);
-    }
-    found += res.status == PlanStatus::found;
-    dstar_first = !dstar_first;
+    paired.solve(dstar, astar, {e.robot[k], e.goal, 0}, e.maps[k]);
+    found += paired.result().status == PlanStatus::found;
+    ++calls;
     if (++k == e.maps.size()) {  // the next episode: a new world
       k = 0;
       ep = (ep + 1) % episodes.size();
     }
   }
-  auto sum = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); };
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
-  const auto n = static_cast<double>(t_dstar.size());
-  state.counters["dstar_us"] = sum(t_dstar) / n;
-  state.counters["astar_us"] = sum(t_astar) / n;
-  state.counters["ratio"] = sum(t_dstar) / sum(t_astar);
-  state.counters["median_ratio"] = median(t_dstar) / median(t_astar);
-  state.counters["dstar_expansions"] = static_cast<double>(x_dstar) / n;
-  state.counters["astar_expansions"] = static_cast<double>(x_astar) / n;
-  state.counters["found"] = static_cast<double>(found) / n;
+  paired.report(state, "dstar", "astar");
+  state.counters["dstar_expansions"] = paired.a_expansions();
+  state.counters["astar_expansions"] = paired.b_expansions();
+  state.counters["found"] = static_cast<double>(found) / static_cast<double>(calls);
   state.counters["frames"] = static_cast<double>(frames);
-  state.counters["restarts"] = static_cast<double>(dstar.restarts()) / n;
+  state.counters["restarts"] = static_cast<double>(dstar.restarts()) / static_cast<double>(calls);
 }
 BENCHMARK(BM_DStarLiteOverAStarSnapshot)->Unit(benchmark::kMicrosecond);
 
@@ -370,41 +403,18 @@ BENCHMARK(BM_SpaceTimeAStarReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond
 void BM_SippReach(benchmark::State& state) { timed_queries<Sipp>(state, true); }
 BENCHMARK(BM_SippReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
-// Both planners on the same query in every iteration, the order alternating,
-// each call timed by the steady clock: their ratio from one process and one
-// stretch of time (timings vary between processes by 15-30 % on a shared
-// machine, which two separate benchmarks cannot cancel).
+// Both planners on the same query in every iteration (Paired).
 void BM_SippOverSpaceTimeAStarReach(benchmark::State& state) {
-  using Clock = std::chrono::steady_clock;
   const auto maps = timed_maps(static_cast<int>(state.range(0)), true);
   Sipp sipp;
   SpaceTimeAStar sta;
-  PlanResult res;
-  Clock::duration in_sipp{}, in_sta{};
+  Paired paired;
   size_t k = 0;
-  bool sipp_first = true;
   for (auto _ : state) {
-    auto run = [&](Planner& p, Clock::duration& sum) {
-      const auto t0 = Clock::now();
-      p.solve({kStart, kGoal, 0}, maps[k], {}, res);
-      benchmark::DoNotOptimize(res.path.data());
-      sum += Clock::now() - t0;
-    };
-    if (sipp_first) {
-      run(sipp, in_sipp);
-      run(sta, in_sta);
-    } else {
-      run(sta, in_sta);
-      run(sipp, in_sipp);
-    }
-    sipp_first = !sipp_first;
+    paired.solve(sipp, sta, {kStart, kGoal, 0}, maps[k]);
     k = (k + 1) % maps.size();
   }
-  const auto n = static_cast<double>(state.iterations());
-  const auto us = [](Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); };
-  state.counters["sipp_us"] = us(in_sipp) / n;
-  state.counters["sta_us"] = us(in_sta) / n;
-  state.counters["ratio"] = us(in_sipp) / us(in_sta);
+  paired.report(state, "sipp", "sta");
 }
 BENCHMARK(BM_SippOverSpaceTimeAStarReach)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
 
