@@ -13,8 +13,8 @@
 #      that the merge job waited for the requeued task;
 #   5. stops the daemons and removes the folder (also on failure).
 # Usage: slurm_test.sh FORESIGHT EXPERIMENT [SCRATCH]
-# Exit 0 passed, 1 failed, 77 skipped (not root, or Slurm/munge not installed;
-# tests/packages.txt lists them).
+# Exit 0 passed, 1 failed, 77 skipped (not root, Slurm/munge not installed:
+# tests/packages.txt lists them; or no cgroup filesystem, see below).
 set -eu
 FORESIGHT=$(readlink -f "$1")
 EXP=$(readlink -f "$2")
@@ -28,6 +28,11 @@ for c in munged slurmctld slurmd sbatch squeue scontrol sacct; do
   command -v "$c" >/dev/null 2>&1 || [ "$c" = sacct ] || skip "$c not found (apt-get install munge slurmctld slurmd slurm-client)"
 done
 command -v python3 >/dev/null 2>&1 || skip "python3 not found"
+# slurmd 22.05 starts its cgroup plugin whatever slurm.conf says (Debian 12's
+# Slurm cannot disable it), and that needs a cgroup filesystem mounted at
+# /sys/fs/cgroup: a chroot that mounts only /proc has none.
+awk '$2 == "/sys/fs/cgroup" { found = 1 } END { exit !found }' /proc/mounts 2>/dev/null ||
+  skip "no cgroup filesystem at /sys/fs/cgroup, which slurmd needs (a chroot without /sys?)"
 
 say() { echo "slurm_test: $*"; }
 fail() {
