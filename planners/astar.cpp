@@ -44,15 +44,16 @@ void AStar::clear() {
   stack_.clear();
   pool_.clear();
   used_ = heap_size_ = 0;
-  width_ = cells_ = tiles_w_ = 0;
-  generation_ = gen8_ = 0;
+  width_ = cells_ = tiles_w_ = tiles_h_ = 0;
+  box_x1_ = box_y1_ = -1;
+  box_x0_ = box_y0_ = box_w_ = 0;
+  box_off_ = 0;
+  generation_ = 0;
 }
 
 std::uint32_t AStar::next_generation() {
   if (generation_ >= kMaxGeneration) {  // stamps would become ambiguous: clear once
     for (auto& t : nodes4_) t = 0;
-    for (auto& chunk : chunks_)
-      for (size_t k = 0; k < kChunkBlocks; ++k) chunk[k].gen = 0;  // no search has generation 0
     generation_ = 0;
   }
   return ++generation_;
@@ -75,10 +76,9 @@ void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination
     nodes4_.clear();
     level_.clear();
     next_.clear();
-    table_.clear();  // the blocks stay in the pool; their tiles' numbers change
+    lay_blocks(false);  // the blocks stay in the pool
+    used_ = 0;
     generation_ = 0;
-    for (auto& chunk : chunks_)
-      for (size_t k = 0; k < kChunkBlocks; ++k) chunk[k].gen = 0;
     row_of_ = RowOf::of(width_, cells_);
   }
   finish(grid.connectivity() == Connectivity::eight ? solve8(req, risk, limit, clock, out)
@@ -215,16 +215,47 @@ AStar::Entry8 AStar::heap_pop() {
   return top;
 }
 
-AStar::Block* AStar::take_block(std::uint32_t tile, std::uint32_t gen) {
+void AStar::lay_blocks(bool present) {
+  for (size_t k = 0; k < used_; ++k) {
+    Block* const b = block(k);
+    table_[static_cast<size_t>(b->ty * box_w_ + b->tx - box_off_)] = present ? b : nullptr;
+  }
+}
+
+void AStar::set_box(int x0, int y0, int x1, int y1) {
+  lay_blocks(false);
+  box_x0_ = x0, box_y0_ = y0, box_x1_ = x1, box_y1_ = y1;
+  box_w_ = x1 - x0 + 1;
+  box_off_ = static_cast<std::ptrdiff_t>(y0) * box_w_ + x0;
+  const auto cells = static_cast<size_t>(box_w_) * static_cast<size_t>(y1 - y0 + 1);
+  if (table_.size() < cells) {
+    table_.reserve(cells);  // exactly: the box grows geometrically already
+    table_.resize(cells, nullptr);
+  }
+  lay_blocks(true);
+}
+
+AStar::Block* AStar::take_block(int tx, int ty) {
+  // The tile's margin, on the map, must lie in the box: each side that must
+  // grow grows by at least the box's size along it.
+  const int x0 = std::max(tx - 1, 0), x1 = std::min(tx + 1, tiles_w_ - 1);
+  const int y0 = std::max(ty - 1, 0), y1 = std::min(ty + 1, tiles_h_ - 1);
+  if (x0 < box_x0_ || x1 > box_x1_ || y0 < box_y0_ || y1 > box_y1_) {
+    const int bw = box_x1_ - box_x0_ + 1, bh = box_y1_ - box_y0_ + 1;
+    set_box(x0 < box_x0_ ? std::max(std::min(x0, box_x0_ - bw), 0) : box_x0_,
+            y0 < box_y0_ ? std::max(std::min(y0, box_y0_ - bh), 0) : box_y0_,
+            x1 > box_x1_ ? std::min(std::max(x1, box_x1_ + bw), tiles_w_ - 1) : box_x1_,
+            y1 > box_y1_ ? std::min(std::max(y1, box_y1_ + bh), tiles_h_ - 1) : box_y1_);
+  }
   if (used_ == chunks_.size() * kChunkBlocks)
-    chunks_.push_back(std::make_unique<Block[]>(kChunkBlocks));  // value-initialised: gen 0
-  Block* const b = &chunks_[used_ / kChunkBlocks][used_ % kChunkBlocks];
+    chunks_.push_back(std::make_unique<Block[]>(kChunkBlocks));
+  Block* const b = block(used_);
   ++used_;
-  b->gen = gen;
-  b->tile = tile;
   std::fill(std::begin(b->g), std::end(b->g), kUnseen);
   std::fill(std::begin(b->dir), std::end(b->dir), std::uint8_t{0});  // not closed
-  table_[tile] = b;
+  b->tx = tx;
+  b->ty = ty;
+  table_[static_cast<size_t>(ty * box_w_ + tx - box_off_)] = b;
   return b;
 }
 
@@ -236,11 +267,8 @@ AStar::Memory AStar::memory() const {
   m.bytes = chunks_.size() * kChunkBlocks * sizeof(Block) + m.table_bytes +
             (heap_.capacity() + stack_.capacity()) * sizeof(Entry8) +
             pool_.capacity() * sizeof(Listed8);
-  for (size_t k = 0; k < used_; ++k) {
-    const Block& b = chunks_[k / kChunkBlocks][k % kChunkBlocks];
-    if (b.gen != gen8_) continue;
-    for (const auto g : b.g) m.cells += g != kUnseen;
-  }
+  for (size_t k = 0; k < used_; ++k)  // the blocks of the last search
+    for (const auto g : block(k)->g) m.cells += g != kUnseen;
   return m;
 }
 
@@ -260,22 +288,32 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
                          const Stopwatch& clock, PlanResult& out) {
   const Grid& grid = risk.grid();
   const int w = grid.width(), hgt = grid.height();
-  const int tw = (w + kTile - 1) >> kTileBits;
-  if (table_.empty()) {
-    tiles_w_ = tw;
-    table_.assign(static_cast<size_t>(tw) * static_cast<size_t>((hgt + kTile - 1) >> kTileBits),
-                  &no_block_);
-  }
-  const std::uint32_t gen = next_generation();
-  gen8_ = gen;
+  tiles_w_ = (w + kTile - 1) >> kTileBits;
+  tiles_h_ = (hgt + kTile - 1) >> kTileBits;
+  // A new box around the start; the last search's blocks leave the table.
+  lay_blocks(false);
   used_ = 0;
-  // Per tile its block, or no_block_; a block is this search's when its
-  // generation and tile match.
-  Block** const table = table_.data();
+  {
+    const int tx = req.start.x >> kTileBits, ty = req.start.y >> kTileBits;
+    set_box(std::max(tx - kStartBox, 0), std::max(ty - kStartBox, 0),
+            std::min(tx + kStartBox, tiles_w_ - 1), std::min(ty + kStartBox, tiles_h_ - 1));
+  }
+  // Per tile of the box its block, or null. take_block() may widen the box
+  // and move the table: the three are read again after it.
+  Block** table = table_.data();
+  int bw = box_w_;
+  std::ptrdiff_t off = box_off_;
   auto tile_of = [&](int x, int y) {
-    return static_cast<std::uint32_t>((y >> kTileBits) * tw + (x >> kTileBits));
+    return static_cast<size_t>((y >> kTileBits) * bw + (x >> kTileBits) - off);
   };
   auto slot_of = [](int x, int y) { return ((y & (kTile - 1)) << kTileBits) | (x & (kTile - 1)); };
+  auto new_block = [&](int x, int y) {
+    Block* const b = take_block(x >> kTileBits, y >> kTileBits);
+    table = table_.data();
+    bw = box_w_;
+    off = box_off_;
+    return b;
+  };
 
   heap_size_ = 0;
   stack_.clear();
@@ -292,7 +330,7 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
   const bool static_only = risk.static_only();
   const std::uint8_t* stat = static_only ? risk.layer(0) : grid.data().data();
   {
-    Block* const b = take_block(tile_of(req.start.x, req.start.y), gen);
+    Block* const b = new_block(req.start.x, req.start.y);
     b->g[slot_of(req.start.x, req.start.y)] = 0;
   }
   // The open list: a 4-ary heap in heap_[0, heap_size_) and a stack sorted
@@ -466,10 +504,9 @@ PlanStatus AStar::solve8(const PlanRequest& req, const RiskMap& risk, const Term
       const int nx = x + ddx, ny = y + ddy;
       const std::uint64_t ng = m < 4 ? ng_straight : ng_diagonal;
       const double g = m < 4 ? g_straight : g_diagonal;
-      const std::uint32_t t = tile_of(nx, ny);
       const int slot = slot_of(nx, ny);
-      Block* b = table[t];
-      if (b->gen != gen || b->tile != t) b = take_block(t, gen);  // a new block: the cell is unseen
+      Block* b = table[tile_of(nx, ny)];
+      if (b == nullptr) b = new_block(nx, ny);  // a new block: the cell is unseen
       if (b->dir[slot] & kClosed) return;  // expanded: never improved (consistent costs)
       if (g >= value(b->g[slot])) return;  // equal pairs give equal values; kUnseen is above all
       b->g[slot] = ng;

@@ -66,15 +66,19 @@
 // 8-connected memory grows with the search, not with the map: the grid is cut
 // into 8 x 8 tiles, and a tile gets a block (64 g pairs and 64 parent
 // directions, 584 bytes) from a pool the first time this search writes one
-// of its cells. A table of one pointer per tile (1/8 byte per map cell) finds
-// the block (every move looks its target up there, with no branch on the
-// tile's rim; a tile without a block points at an empty one of generation
-// 0); a block belongs to the current search when its header carries the
-// search's generation and the tile's number, so nothing is cleared between
+// of its cells. A table of one pointer per tile finds the block (null: none
+// yet); it covers only the search's bounding box of tiles with a margin of
+// one tile (every cell a move can reach), 1/8 byte per cell of that box. It
+// starts as the 9 x 9 tiles around the start; a block taken where the margin
+// would leave the box widens the box (at least doubling it on that side, so
+// a search re-lays its blocks O(log) times). Every move looks its target up
+// in the table, with no branch on the tile's rim and no bounds check. The
+// table holds only the current search's blocks: a new search nulls the
+// entries of the last one's, so nothing is cleared per map cell between
 // calls (a new block fills its 64 g with "unseen" and clears its 64
-// directions and closed bits). The pool and the open lists keep their size
-// for the next call. memory() reports the bytes and the cells the last
-// 8-connected search touched.
+// directions and closed bits). The pool, the table and the open lists keep
+// their size for the next call. memory() reports the bytes and the cells the
+// last 8-connected search touched.
 //
 // Risk cost: a RiskMap with a cost (RiskMap::has_cost(), the risk_cost
 // model) is searched by CostAStar instead (planners/cost_astar.hpp: the
@@ -103,8 +107,6 @@ namespace foresight::planners {
 class AStar final : public Planner {
  public:
   AStar() = default;
-  AStar(const AStar&) = delete;  // table_ points at this object's no_block_
-  AStar& operator=(const AStar&) = delete;
   PlannerCapabilities capabilities() const override {
     return {.timed = true, .reads_within_reach = true};
   }
@@ -151,7 +153,7 @@ class AStar final : public Planner {
   /// (g written at least once), `blocks` it used, `map_cells` of the grid.
   struct Memory {
     size_t bytes = 0;
-    size_t table_bytes = 0;  // of which the tile table (1/8 byte per map cell)
+    size_t table_bytes = 0;  // of which the tile table (1/8 byte per cell of its largest box)
     size_t cells = 0;
     size_t blocks = 0;
     size_t map_cells = 0;
@@ -165,13 +167,20 @@ class AStar final : public Planner {
   static constexpr int kBlockCells = kTile * kTile;
   static constexpr std::uint64_t kUnseen = ~std::uint64_t{0};  // g of a cell not reached yet
   struct Block {
-    std::uint32_t gen;   // search that owns the block
-    std::uint32_t tile;  // tile it holds
     std::uint64_t g[kBlockCells];   // straight << 32 | diagonal moves; kUnseen
     std::uint8_t dir[kBlockCells];  // direction of the move from the parent, | kClosed if expanded
+    int tx, ty;                     // the tile it holds
   };
   static constexpr size_t kChunkBlocks = 32;  // blocks allocated at a time
-  Block* take_block(std::uint32_t tile, std::uint32_t gen);  // a fresh block for `tile`
+  static constexpr int kStartBox = 4;  // tiles on each side of the start's in a new box
+  /// A fresh block for tile (tx, ty), widening the box first when the tile's
+  /// margin leaves it.
+  Block* take_block(int tx, int ty);
+  /// Re-lays the table over the box [x0, x1] x [y0, y1] of tiles.
+  void set_box(int x0, int y0, int x1, int y1);
+  /// Writes the current search's blocks into the table, or nulls their entries.
+  void lay_blocks(bool present);
+  Block* block(size_t k) const { return &chunks_[k / kChunkBlocks][k % kChunkBlocks]; }
 
   std::uint32_t next_generation();
   PlanStatus solve4(const PlanRequest& req, const RiskMap& risk, const Termination& limit,
@@ -197,9 +206,12 @@ class AStar final : public Planner {
   std::uint32_t generation_ = 0;
   std::vector<Node4> nodes4_;
   std::vector<std::uint64_t> level_, next_;  // 4-connected open lists
-  int tiles_w_ = 0;  // tiles per row
-  std::vector<Block*> table_;  // per tile: its block (valid when gen and tile match)
-  Block no_block_{};  // what table_ holds for a tile never given a block (generation 0)
+  int tiles_w_ = 0, tiles_h_ = 0;  // tiles of the map
+  // The box of tiles the table covers: tile (tx, ty) at table_[ty * box_w_ +
+  // tx - box_off_]; null where the tile has no block of the current search.
+  int box_x0_ = 0, box_y0_ = 0, box_x1_ = -1, box_y1_ = -1, box_w_ = 0;
+  std::ptrdiff_t box_off_ = 0;  // box_y0_ * box_w_ + box_x0_
+  std::vector<Block*> table_;
   std::vector<std::unique_ptr<Block[]>> chunks_;  // the block pool, kChunkBlocks each
   size_t used_ = 0;  // blocks taken by the current search
   std::vector<Entry8> heap_;   // 8-connected open list: the heap
@@ -210,7 +222,6 @@ class AStar final : public Planner {
   std::uint32_t head_[kBuckets] = {};
   std::int64_t cur_ = 0;  // key of the heap's bucket: floor(f * kKeyScale)
   size_t listed_ = 0;  // entries in the bucket lists
-  std::uint32_t gen8_ = 0;  // generation of the last 8-connected search
   CostAStar cost_search_;  // maps with a risk cost
 };
 

@@ -256,15 +256,52 @@ TEST(AStar, ReusedMemoryGivesTheSameAnswers) {
   }
 }
 
+// The 8-connected table covers a box of tiles that starts around the start
+// and widens as the search goes (re-laying its blocks): a planner reused over
+// queries from scattered starts, on maps of two shapes with the same number
+// of cells (the second width forgets the memory), answers as a fresh one.
+TEST(AStar, WideningTheTableGivesTheSameAnswers) {
+  Rng rng(11);
+  boost::random::uniform_int_distribution<int> coord(0, 199);
+  AStar reused;
+  RiskMap risk;
+  PlanResult a, b;
+  int found = 0;
+  for (int map = 0; map < 10; ++map) {
+    const int w = map % 2 == 0 ? 200 : 150, h = 30000 / w;
+    const Grid base = random_grid(rng, w, h, 0.25, Connectivity::eight);
+    for (int q = 0; q < 4; ++q) {  // four queries per map: the table is reused
+      Grid g = base;
+      const Cell s{coord(rng) % w, coord(rng) % h}, t{coord(rng) % w, coord(rng) % h};
+      g.set_blocked(s, false);
+      g.set_blocked(t, false);
+      risk.reset(g, 1);
+      reused.solve({s, t, 0}, risk, {}, a);
+      AStar fresh;
+      fresh.solve({s, t, 0}, risk, {}, b);
+      const int k = map * 4 + q;
+      ASSERT_EQ(a.status, b.status) << k;
+      found += a.status == PlanStatus::found;
+      EXPECT_EQ(a.cost, b.cost) << k;
+      EXPECT_EQ(a.stats.expansions, b.stats.expansions) << k;
+      ASSERT_EQ(a.path.size(), b.path.size()) << k;
+      for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i].cell, b.path[i].cell) << k;
+      if (a.status == PlanStatus::found) EXPECT_NEAR(a.cost, dijkstra(g, s, t), 1e-9) << k;
+    }
+  }
+  EXPECT_GE(found, 20);  // most queries have a path (25 % blocked)
+}
+
 }  // namespace
 
 namespace {
 
 // 8-connected search memory grows with the search, not with the map: on a
 // 4096 x 4096 grid (16.8 M cells; the old layout preallocated 88 bytes per
-// cell, 1.48 GB), a query in a walled 64 x 64 room touches a few thousand
-// cells and holds a few hundred kilobytes besides the tile table (1/8 byte
-// per map cell). A second, larger search on the same planner grows it.
+// cell, 1.48 GB; then a tile table of 1/8 byte per map cell, 2 MB), a query
+// in a walled 64 x 64 room touches a few thousand cells and holds a few
+// hundred kilobytes, its tile table a few kilobytes over the room's tiles.
+// A second, larger search on the same planner grows it.
 TEST(AStar, EightConnectedMemoryGrowsWithTheSearch) {
   constexpr int kSide = 4096;
   Grid g(kSide, kSide, Connectivity::eight);
@@ -283,14 +320,15 @@ TEST(AStar, EightConnectedMemoryGrowsWithTheSearch) {
   ASSERT_EQ(r.status, PlanStatus::found);
   const AStar::Memory m = a.memory();
   EXPECT_EQ(m.map_cells, static_cast<size_t>(kSide) * kSide);
-  EXPECT_EQ(m.table_bytes, m.map_cells / 64 * sizeof(void*));  // one pointer per 8 x 8 tile
+  // The room's 9 x 9 tiles and their margin, the box at most doubled per side.
+  EXPECT_LE(m.table_bytes, 24u * 24u * sizeof(void*));
   EXPECT_GT(m.cells, 1000u);
   EXPECT_LE(m.cells, 64u * 64u);  // the room's free cells
   EXPECT_LE(m.blocks, 9u * 9u);   // the tiles over the room
   // Bytes besides the table: blocks (a pool grown 32 at a time) and the open lists.
   const size_t search = m.bytes - m.table_bytes;
   EXPECT_LE(search, 64 * m.cells + 32 * 1024) << search << " bytes for " << m.cells << " cells";
-  EXPECT_LE(m.bytes, 4u * 1024 * 1024);  // against 1.48 GB preallocated before
+  EXPECT_LE(m.bytes, 256u * 1024);  // against 1.48 GB preallocated before
 
   // A larger search on the same planner grows the memory.
   a.solve({{0, 0}, {300, 200}, 0}, risk, {}, r);
