@@ -286,7 +286,9 @@ TEST(AStar, WideningTheTableGivesTheSameAnswers) {
       EXPECT_EQ(a.stats.expansions, b.stats.expansions) << k;
       ASSERT_EQ(a.path.size(), b.path.size()) << k;
       for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i].cell, b.path[i].cell) << k;
-      if (a.status == PlanStatus::found) EXPECT_NEAR(a.cost, dijkstra(g, s, t), 1e-9) << k;
+      if (a.status == PlanStatus::found) {
+        EXPECT_NEAR(a.cost, dijkstra(g, s, t), 1e-9) << k;
+      }
     }
   }
   EXPECT_GE(found, 20);  // most queries have a path (25 % blocked)
