@@ -75,9 +75,7 @@ void AStar::solve(const PlanRequest& req, const RiskMap& risk, const Termination
     cells_ = grid.size();
     nodes4_.clear();
     level_.clear();
-    next_.clear();
-    lay_blocks(false);  // the blocks stay in the pool
-    used_ = 0;
+    next_.clear();  // the 8-connected blocks leave the table at the next solve8()
     generation_ = 0;
     row_of_ = RowOf::of(width_, cells_);
   }
@@ -241,7 +239,7 @@ AStar::Block* AStar::take_block(int tx, int ty) {
   const int x0 = std::max(tx - 1, 0), x1 = std::min(tx + 1, tiles_w_ - 1);
   const int y0 = std::max(ty - 1, 0), y1 = std::min(ty + 1, tiles_h_ - 1);
   if (x0 < box_x0_ || x1 > box_x1_ || y0 < box_y0_ || y1 > box_y1_) {
-    const int bw = box_x1_ - box_x0_ + 1, bh = box_y1_ - box_y0_ + 1;
+    const int bw = box_w_, bh = box_y1_ - box_y0_ + 1;
     set_box(x0 < box_x0_ ? std::max(std::min(x0, box_x0_ - bw), 0) : box_x0_,
             y0 < box_y0_ ? std::max(std::min(y0, box_y0_ - bh), 0) : box_y0_,
             x1 > box_x1_ ? std::min(std::max(x1, box_x1_ + bw), tiles_w_ - 1) : box_x1_,
