@@ -52,8 +52,6 @@
 //   cost more per tick and are not dominated). Counters: expansions, cost.
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
-#include <chrono>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -61,6 +59,8 @@
 #include <boost/random/bernoulli_distribution.hpp>
 
 #include "core/random.hpp"
+#include "core/timer.hpp"
+#include "experiments/rows.hpp"
 #include "experiments/spec/plugins.hpp"
 #include "planners/astar.hpp"
 #include "planners/dstar_lite.hpp"
@@ -159,7 +159,7 @@ BENCHMARK(BM_DStarLiteAfresh)->Unit(benchmark::kMicrosecond);
 // ---- paired timing: two planners on the same queries ----------------------
 
 // Plans each query with both planners, the order alternating between
-// queries, and times every call by the steady clock, so that their ratio
+// queries, and times every call (Stopwatch), so that their ratio
 // comes from one process and one stretch of time (timings vary between
 // processes by 15-30 % on a shared machine, which two separate benchmarks
 // cannot cancel).
@@ -182,7 +182,8 @@ class Paired {
     state.counters[a + "_us"] = sum(a_.us) / static_cast<double>(a_.us.size());
     state.counters[b + "_us"] = sum(b_.us) / static_cast<double>(b_.us.size());
     state.counters["ratio"] = sum(a_.us) / sum(b_.us);
-    state.counters["median_ratio"] = median(a_.us) / median(b_.us);
+    std::vector<float> a_us = a_.us, b_us = b_.us;  // experiments::median reorders
+    state.counters["median_ratio"] = experiments::median(a_us) / experiments::median(b_us);
   }
   /// Expansions per call of a and of b.
   double a_expansions() const { return per_call(a_); }
@@ -191,27 +192,20 @@ class Paired {
 
  private:
   struct Side {
-    std::vector<double> us;  // per call
+    std::vector<float> us;  // per call
     long long expansions = 0;
   };
   void time(Planner& p, const PlanRequest& req, const RiskMap& map, Side& side) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     p.solve(req, map, {}, res_);
     benchmark::DoNotOptimize(res_.path.data());
-    side.us.push_back(
-        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    side.us.push_back(static_cast<float>(clock.elapsed_ms() * 1000.0));
     side.expansions += res_.stats.expansions;
   }
   static double per_call(const Side& s) {
     return static_cast<double>(s.expansions) / static_cast<double>(s.us.size());
   }
-  static double sum(const std::vector<double>& v) {
-    return std::accumulate(v.begin(), v.end(), 0.0);
-  }
-  static double median(std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  }
+  static double sum(const std::vector<float>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
   Side a_, b_;
   PlanResult res_;
   bool a_first_ = true;
