@@ -1,26 +1,23 @@
 #include "planners/jps.hpp"
 
 #include <algorithm>
-#include <climits>
+#include <bit>
 #include <cstdlib>
+#include <cstring>
 #include <utility>
 
 namespace foresight::planners {
 
 namespace {
 
-constexpr int kFar = INT_MAX;  // "the goal is not on this line"
 constexpr std::uint32_t kMaxGeneration = (1u << 27);
 constexpr int kDx[8] = {1, 0, -1, 0, 1, -1, -1, 1};  // by direction code
 constexpr int kDy[8] = {0, 1, 0, -1, 1, 1, -1, -1};
 
-// Direction code of a move (as moves::kDx/kDy): 0 right, 1 down, 2 left, 3 up, then diagonals.
-inline int code(int dx, int dy) {
-  if (dy == 0) return dx > 0 ? 0 : 2;
-  if (dx == 0) return dy > 0 ? 1 : 3;
-  if (dy > 0) return dx > 0 ? 4 : 5;
-  return dx < 0 ? 6 : 7;
-}
+// Direction code of a unit move (dx, dy in -1, 0, 1; as moves::kDx/kDy):
+// 0 right, 1 down, 2 left, 3 up, then diagonals.
+constexpr int kCode[9] = {6, 3, 7, 2, 2, 0, 5, 1, 4};
+inline int code(int dx, int dy) { return kCode[(dy + 1) * 3 + dx + 1]; }
 
 inline int sign(int v) { return (v > 0) - (v < 0); }
 
@@ -31,7 +28,7 @@ inline double octile(int dx, int dy) {
   return (hi - lo) + kSqrt2 * lo;
 }
 
-struct Later {  // heap order: smaller f, then larger g, then smaller index first
+struct Later {  // heap order: smaller f, then larger g (to float precision), then smaller index first
   template <class E>
   bool operator()(const E& a, const E& b) const {
     if (a.f != b.f) return a.f > b.f;
@@ -93,77 +90,138 @@ void Jps::prepare(const RiskMap& risk) {
   if (risk.grid().connectivity() != Connectivity::eight) return;
   pack(risk);
   if (plus_ && !tables_ok_) build_tables();
+  size_nodes();
 }
 
-// Inlined into the diagonal scan, which calls it twice a step (GCC kept it
-// a call: 2-6 % of the queries' time on AR0011SR and Berlin_1_256).
-[[gnu::always_inline]] inline int Jps::jump_east(const Bits& b, int x, int y, int goal_x) {
-  const std::uint64_t* r = b.row(y);
-  const std::uint64_t* u = r - b.stride;
-  const std::uint64_t* d = r + b.stride;
-  // Whole words from the one holding column x (bit = column + 64); the
-  // columns up to x are masked off in the first. A forced neighbour is a
-  // column free above (below) whose predecessor is blocked there: the
-  // predecessor of a word's bit 0 is the previous word's bit 63 (cu, cd).
-  const auto first = static_cast<unsigned>(x + 64);
-  size_t k = first >> 6;
-  const unsigned s = first & 63;
-  std::uint64_t mask = (~std::uint64_t{0} << s) << 1;  // the columns after x (none when s is 63)
-  std::uint64_t cu = 0, cd = 0;
-  for (;; ++k) {
-    const std::uint64_t bw = r[k], uw = u[k], dw = d[k];
-    const std::uint64_t events = (bw | (((uw << 1) | cu) & ~uw) | (((dw << 1) | cd) & ~dw)) & mask;
-    const int base = static_cast<int>(k * 64) - 64;  // the column of bit 0
+void Jps::size_nodes() {
+  const size_t n = static_cast<size_t>(width_) * static_cast<size_t>(height_);
+  if (nodes_.size() == n) return;
+  nodes_.assign(n, Node{0.0, 0, -1});
+  generation_ = 0;
+}
+
+namespace {
+
+// 64 bits of a bit grid's row from byte `byte` on: bit j is the row's bit
+// 8 * byte + j (the grid's words being little-endian).
+static_assert(std::endian::native == std::endian::little, "the bit grids are read bytewise");
+inline std::uint64_t load(const unsigned char* row, size_t byte) {
+  std::uint64_t v;
+  std::memcpy(&v, row + byte, sizeof v);
+  return v;
+}
+
+// Steps east from column x of a bit-grid row (stride: its words per row) to
+// the first jump point, 0 when a wall comes first. Each block is an
+// unaligned load of 64 bits from the byte holding column x on, so the
+// first decides at least 56 columns after x and each further one 56 more,
+// the predecessor of every column in it being in the block too. With B, U,
+// D the blocked bits of the row and the rows above and below, a forced
+// neighbour is a column free above (below) whose predecessor is blocked
+// there, (U << 1) & ~U | (D << 1) & ~D; the first event decides.
+[[gnu::always_inline]] inline int jump_row(const std::uint64_t* r, int stride, int x) {
+  const auto* row = reinterpret_cast<const unsigned char*>(r);
+  const auto bytes = static_cast<std::ptrdiff_t>(stride) * 8;
+  const auto p = static_cast<unsigned>(x + 64);
+  size_t byte = p >> 3;
+  std::uint64_t mask = ~std::uint64_t{0} << ((p & 7) + 1);  // the columns after x
+  for (;;) {
+    const std::uint64_t bw = load(row, byte), uw = load(row - bytes, byte),
+                        dw = load(row + bytes, byte);
+    const std::uint64_t events = (bw | ((uw << 1) & ~uw) | ((dw << 1) & ~dw)) & mask;
     if (events) {
       const int j = __builtin_ctzll(events);
-      const int col = base + j;
-      if ((bw >> j) & 1) return goal_x < col ? goal_x : -1;  // a wall: dead end
-      return goal_x <= col ? goal_x : col;                   // a forced neighbour
+      if ((bw >> j) & 1) return 0;  // a wall: dead end
+      return static_cast<int>(byte * 8) + j - 64 - x;
     }
-    if (goal_x <= base + 63) return goal_x;
-    cu = uw >> 63;
-    cd = dw >> 63;
-    mask = ~std::uint64_t{0};
+    byte += 7;
+    mask = ~std::uint64_t{0} << 8;
   }
 }
 
-[[gnu::always_inline]] inline int Jps::jump_straight(int x, int y, int dx, int dy, int gx, int gy) const {
-  const int w = width_, h = height_;
+// Whether columns x + 1 ... x + n of a bit-grid row are free.
+inline bool clear_run(const std::uint64_t* r, int x, int n) {
+  const auto* row = reinterpret_cast<const unsigned char*>(r);
+  const auto p = static_cast<unsigned>(x + 64);
+  size_t byte = p >> 3;
+  int first = static_cast<int>(p & 7) + 1;  // bit of column x + 1 in the block
+  for (;;) {
+    const std::uint64_t walls = load(row, byte) >> first;
+    const int span = 64 - first;  // columns decided by this block
+    if (walls) return __builtin_ctzll(walls) >= n;
+    if (n <= span) return true;
+    n -= span;
+    byte += 8;
+    first = 0;
+  }
+}
+
+}  // namespace
+
+int Jps::jump_straight(int x, int y, int dx, int dy) const {
   if (dy == 0) {
-    if (dx > 0) {
-      const int c = jump_east(bits_[0], x, y, gy == y && gx > x ? gx : kFar);
-      return c < 0 ? 0 : c - x;
-    }
-    const int xm = w - 1 - x;
-    const int c = jump_east(bits_[1], xm, y, gy == y && gx < x ? w - 1 - gx : kFar);
-    return c < 0 ? 0 : c - xm;
+    if (dx > 0) return jump_row(bits_[0].row(y), bits_[0].stride, x);
+    return jump_row(bits_[1].row(y), bits_[1].stride, width_ - 1 - x);
   }
-  if (dy > 0) {
-    const int c = jump_east(bits_[2], y, x, gx == x && gy > y ? gy : kFar);
-    return c < 0 ? 0 : c - y;
-  }
-  const int ym = h - 1 - y;
-  const int c = jump_east(bits_[3], ym, x, gx == x && gy < y ? h - 1 - gy : kFar);
-  return c < 0 ? 0 : c - ym;
+  if (dy > 0) return jump_row(bits_[2].row(x), bits_[2].stride, y);
+  return jump_row(bits_[3].row(x), bits_[3].stride, height_ - 1 - y);
 }
 
-int Jps::jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const {
+// Every per-step quantity follows the diagonal without multiplication: the
+// rows of y and y + DY in bits_[0] (for the step's three cells), the row
+// and column of the horizontal scan in the east or the mirrored grid, and
+// those of the vertical scan in the transposed (and mirrored) grid.
+template <int DX, int DY>
+Jps::DiagonalStop Jps::jump_diagonal(int x, int y) const {
   const Bits& b = bits_[0];
-  // The step's three cells from the rows of y and y + dy, followed down the
-  // diagonal (no multiplication per step), tested without branches.
-  const std::ptrdiff_t down = dy * static_cast<std::ptrdiff_t>(b.stride);
+  const Bits& hb = bits_[DX > 0 ? 0 : 1];
+  const Bits& vb = bits_[DY > 0 ? 2 : 3];
+  const std::ptrdiff_t down = DY * static_cast<std::ptrdiff_t>(b.stride);
+  const std::ptrdiff_t across = DX * static_cast<std::ptrdiff_t>(vb.stride);
   const std::uint64_t* row = b.row(y);
+  const std::uint64_t* hrow = hb.row(y);
+  const std::uint64_t* vrow = vb.row(x);
+  int hx = DX > 0 ? x : width_ - 1 - x;
+  int vy = DY > 0 ? y : height_ - 1 - y;
   for (int steps = 1;; ++steps) {
-    const int nx = x + dx, ny = y + dy;
     const std::uint64_t* const next = row + down;
-    if (Bits::bit(row, nx) | Bits::bit(next, x) | Bits::bit(next, nx)) return 0;
+    if (Bits::bit(row, x + DX) | Bits::bit(next, x) | Bits::bit(next, x + DX)) return {0, 0, 0};
     row = next;
-    x = nx;
-    y = ny;
-    if ((x == gx && y == gy) || jump_straight(x, y, dx, 0, gx, gy) > 0 ||
-        jump_straight(x, y, 0, dy, gx, gy) > 0)
-      return steps;
+    x += DX;
+    hrow += down;
+    vrow += across;
+    ++hx;
+    ++vy;
+    const int h = jump_row(hrow, hb.stride, hx), v = jump_row(vrow, vb.stride, vy);
+    if (h | v) return {steps, h, v};
   }
+}
+
+bool Jps::clear_ray(int x, int y, int gx, int gy) const {
+  const Bits& b = bits_[0];
+  const int dx = sign(gx - x), dy = sign(gy - y);
+  if (dx != 0 && dy != 0) {
+    const std::ptrdiff_t down = dy * static_cast<std::ptrdiff_t>(b.stride);
+    const std::uint64_t* row = b.row(y);
+    for (int m = std::min(std::abs(gx - x), std::abs(gy - y)); m > 0; --m) {
+      const std::uint64_t* const next = row + down;
+      if (Bits::bit(row, x + dx) | Bits::bit(next, x) | Bits::bit(next, x + dx)) return false;
+      row = next;
+      x += dx;
+      y += dy;
+    }
+  }
+  return clear_line(x, y, gx, gy);
+}
+
+bool Jps::clear_line(int x, int y, int gx, int gy) const {
+  if (y == gy) {
+    if (x == gx) return true;
+    if (gx > x) return clear_run(bits_[0].row(y), x, gx - x);
+    return clear_run(bits_[1].row(y), width_ - 1 - x, x - gx);
+  }
+  if (gy > y) return clear_run(bits_[2].row(x), y, gy - y);
+  return clear_run(bits_[3].row(x), height_ - 1 - y, y - gy);
 }
 
 void Jps::build_tables() {
@@ -249,11 +307,7 @@ void Jps::solve(const PlanRequest& req, const RiskMap& risk, const Termination& 
 PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const Stopwatch& clock,
                        PlanResult& out) {
   const int w = width_;
-  const size_t n = static_cast<size_t>(w) * static_cast<size_t>(height_);
-  if (nodes_.size() != n) {
-    nodes_.assign(n, Node{0.0, 0, -1});
-    generation_ = 0;
-  }
+  size_nodes();
   if (++generation_ >= kMaxGeneration) {
     for (auto& nd : nodes_) nd.stamp = 0;
     generation_ = 1;
@@ -273,21 +327,32 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     Node& nd = nodes[index];
     if ((nd.stamp >> 4) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
     nd = Node{g, gen << 4 | dir << 1, parent};
-    heap_.push_back({g + octile(gx - x, gy - y), g, index});
+    heap_.push_back({g + octile(gx - x, gy - y), static_cast<float>(g), index});
     std::push_heap(heap_.begin(), heap_.end(), Later{});
     ++generated;
   };
-  // The successor of (x, y) in direction (dx, dy): the number of steps to
-  // it, 0 when there is none.
-  // The jump point (or the goal) straight ahead of (x, y) in direction
-  // (dx, dy), as the number of steps to it; 0 when there is none.
-  auto straight = [&](int x, int y, int dx, int dy) -> int {
-    if (!plus_) return jump_straight(x, y, dx, dy, gx, gy);
-    const int d = dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
-                        static_cast<size_t>(code(dx, dy))];
-    const int ahead = dy == 0 ? (gy == y ? (gx - x) * dx : 0) : (gx == x ? (gy - y) * dy : 0);
-    if (ahead > 0 && ahead <= std::abs(d)) return ahead;  // the goal
-    return d > 0 ? d : 0;
+  // JPS+: steps to the jump point straight ahead of (x, y) in direction
+  // code c, 0 when there is none.
+  auto table = [&](int x, int y, int c) -> int {
+    return dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
+                 static_cast<size_t>(c)];
+  };
+  // JPS+: clear_ray() with the diagonal part from the tables (a free
+  // diagonal run is the entry's distance, to a jump point or a wall).
+  auto ray_plus = [&](int x, int y) {
+    const int dx = sign(gx - x), dy = sign(gy - y);
+    if (dx != 0 && dy != 0) {
+      const int dir = code(dx, dy);
+      for (int m = std::min(std::abs(gx - x), std::abs(gy - y)); m > 0;) {
+        const int d = table(x, y, dir), run = d > 0 ? d : -d;
+        const int step = std::min(run, m);
+        if (step < m && d <= 0) return false;
+        x += step * dx;
+        y += step * dy;
+        m -= step;
+      }
+    }
+    return clear_line(x, y, gx, gy);
   };
   push(start, req.start.x, req.start.y, 0.0, -1, 0);
   const long long max_exp = limit.max_expansions;
@@ -297,7 +362,9 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     const Open e = heap_.back();
     heap_.pop_back();
     Node& cur = nodes[e.index];
-    if ((cur.stamp & 1) || e.g > cur.g) continue;  // stale
+    // Stale: an index's entries differ only in g, so its least g comes first.
+    if (cur.stamp & 1) continue;
+    const double g = cur.g;
     if (e.index == goal) {
       corners_.clear();
       size_t steps = 0;
@@ -309,23 +376,26 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
         corners_.push_back(i);
       }
       out.path.resize(steps + 1);
-      size_t k = 0;
-      for (size_t c = corners_.size(); c-- > 0;) {
-        const int i = corners_[c];
-        int x = i % w, y = i / w;
-        if (c + 1 == corners_.size()) {
-          out.path[k] = {{x, y}, req.t0 + static_cast<int>(k)};
-          ++k;
-          continue;
+      // Each leg between jump points: its diagonal steps first, then its
+      // straight ones (a straight or diagonal jump, or a straight jump point
+      // generated from a diagonal one).
+      PathStep* o = out.path.data();
+      int t = req.t0, cx = req.start.x, cy = req.start.y;
+      *o++ = {{cx, cy}, t++};
+      for (size_t c = corners_.size() - 1; c-- > 0;) {
+        const int i = corners_[c], x = i % w, y = i / w;
+        const int sx = sign(x - cx), sy = sign(y - cy), ax = std::abs(x - cx), ay = std::abs(y - cy);
+        const int diagonal = std::min(ax, ay);
+        for (int m = 0; m < diagonal; ++m) {
+          cx += sx;
+          cy += sy;
+          *o++ = {{cx, cy}, t++};
         }
-        // Diagonally first, then straight: a straight or diagonal jump, or
-        // (JPS+) a straight jump point generated from a diagonal one.
-        const int p = corners_[c + 1];
-        for (int cx = p % w, cy = p / w; cx != x || cy != y;) {
-          cx += sign(x - cx);
-          cy += sign(y - cy);
-          out.path[k] = {{cx, cy}, req.t0 + static_cast<int>(k)};
-          ++k;
+        const int rx = ax > ay ? sx : 0, ry = ay > ax ? sy : 0;
+        for (int m = std::max(ax, ay) - diagonal; m > 0; --m) {
+          cx += rx;
+          cy += ry;
+          *o++ = {{cx, cy}, t++};
         }
       }
       out.cost = cur.g;
@@ -337,81 +407,104 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     cur.stamp |= 1;
     ++expansions;
     const int x = e.index % w, y = e.index / w;
-    // Intercardinal pruning (header): the diagonal jump points are not put
-    // on the open list; the straight jump points (and the goal) found from
-    // each are generated at once, as successors of this node at their
-    // octile distance, and the scan goes on along the diagonal. The next
-    // diagonal stop comes from the tables (JPS+; a goal in the quadrant ends
-    // the scan at its target jump point, pushed as a diagonal node) or from
-    // jump_diagonal, which stops where a straight jump finds a jump point or
-    // the goal.
-    auto scan_diagonal = [&](int dx, int dy) {
-      const auto dir = static_cast<std::uint32_t>(code(dx, dy));
-      int cx = x, cy = y, k = 0;  // k diagonal steps from (x, y)
-      for (;;) {
-        int d;
-        if (plus_) {
-          d = dist_[(static_cast<size_t>(cy) * static_cast<size_t>(w) + static_cast<size_t>(cx)) * 8 + dir];
-          if ((gx - cx) * dx > 0 && (gy - cy) * dy > 0) {
-            const int m = std::min(std::abs(gx - cx), std::abs(gy - cy));
-            if (m <= std::abs(d)) {
-              push(e.index + (k + m) * (dy * w + dx), cx + m * dx, cy + m * dy, e.g + kSqrt2 * (k + m), e.index, dir);
-              return;
-            }
-          }
-        } else {
-          d = jump_diagonal(cx, cy, dx, dy, gx, gy);
-        }
-        if (d <= 0) return;
-        k += d;
-        cx += d * dx;
-        cy += d * dy;
-        if (cx == gx && cy == gy) {  // online only: JPS+ found it as a target above
-          push(goal, cx, cy, e.g + kSqrt2 * k, e.index, dir);
-          return;
-        }
-        for (const auto& [sx, sy] : {std::pair{dx, 0}, std::pair{0, dy}}) {
-          const int steps = straight(cx, cy, sx, sy);
-          if (steps == 0) continue;
-          const int tx = cx + steps * sx, ty = cy + steps * sy;
-          push(ty * w + tx, tx, ty, e.g + kSqrt2 * k + steps, e.index, static_cast<std::uint32_t>(code(sx, sy)));
-        }
-      }
-    };
-    auto go = [&](int dx, int dy) {
-      if (dx != 0 && dy != 0) return scan_diagonal(dx, dy);
-      const int steps = straight(x, y, dx, dy);
-      if (steps == 0) return;
-      push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy, e.g + steps, e.index,
-           static_cast<std::uint32_t>(code(dx, dy)));
+    // The directions to search from here, in a fixed order: all eight from
+    // the start; else the natural and forced successors of the move in.
+    int succ[8], count = 0;
+    unsigned dirs = 0;
+    auto add = [&](int dx, int dy) {
+      const int c = code(dx, dy);
+      succ[count++] = c;
+      dirs |= 1u << c;
     };
     const Bits& b = bits_[0];
     if (cur.parent < 0) {
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx)
-          if (dx != 0 || dy != 0) go(dx, dy);
+          if (dx != 0 || dy != 0) add(dx, dy);
+    } else {
+      const auto dir = static_cast<size_t>((cur.stamp >> 1) & 7);  // of the move into this node
+      const int dx = kDx[dir], dy = kDy[dir];
+      if (dx != 0 && dy != 0) {
+        add(dx, 0);
+        add(0, dy);
+        add(dx, dy);
+      } else if (dy == 0) {
+        add(dx, 0);
+        for (int s : {-1, 1})
+          if (b.blocked(x - dx, y + s) && !b.blocked(x, y + s)) {
+            add(0, s);
+            add(dx, s);
+          }
+      } else {
+        add(0, dy);
+        for (int s : {-1, 1})
+          if (b.blocked(x + s, y - dy) && !b.blocked(x + s, y)) {
+            add(s, 0);
+            add(s, dy);
+          }
+      }
+    }
+    // The goal in the direction of a successor (its octant's diagonal when
+    // not on a line), with the taut path to it free, is the one successor
+    // needed: it costs g + h, the least of any path through here (Warthog's
+    // JPS does the same). The jumps ignore the goal: one that would reach it
+    // follows this same path from some expanded node.
+    if (const int c = code(sign(gx - x), sign(gy - y)); ((dirs >> c) & 1) && (plus_ ? ray_plus(x, y) : clear_ray(x, y, gx, gy))) {
+      push(goal, gx, gy, g + octile(gx - x, gy - y), e.index, static_cast<std::uint32_t>(c));
       continue;
     }
-    const auto dir = static_cast<size_t>((cur.stamp >> 1) & 7);  // of the move into this node
-    const int dx = kDx[dir], dy = kDy[dir];
-    if (dx != 0 && dy != 0) {
-      go(dx, 0);
-      go(0, dy);
-      go(dx, dy);
-    } else if (dy == 0) {
-      go(dx, 0);
-      for (int s : {-1, 1})
-        if (b.blocked(x - dx, y + s) && !b.blocked(x, y + s)) {
-          go(0, s);
-          go(dx, s);
+    // Intercardinal pruning (header): the diagonal jump points are not put
+    // on the open list; the straight jump points found from each are
+    // generated at once, as successors of this node at their octile
+    // distance, and the scan goes on along the diagonal. The next diagonal
+    // stop comes from the tables (JPS+) or from jump_diagonal.
+    auto scan_plus = [&](int dx, int dy) {
+      const int dir = code(dx, dy), ch = code(dx, 0), cv = code(0, dy);
+      int cx = x, cy = y, k = 0;  // k diagonal steps from (x, y)
+      for (;;) {
+        const int d = table(cx, cy, dir);
+        if (d <= 0) return;
+        k += d;
+        cx += d * dx;
+        cy += d * dy;
+        const double gk = g + kSqrt2 * k;
+        const int h = table(cx, cy, ch), v = table(cx, cy, cv);
+        if (h > 0) push(cy * w + cx + h * dx, cx + h * dx, cy, gk + h, e.index, static_cast<std::uint32_t>(ch));
+        if (v > 0) push((cy + v * dy) * w + cx, cx, cy + v * dy, gk + v, e.index, static_cast<std::uint32_t>(cv));
+      }
+    };
+    auto scan_online = [&](int dx, int dy) {
+      int cx = x, cy = y, k = 0;
+      for (;;) {
+        DiagonalStop s{};
+        switch (code(dx, dy)) {
+          case 4: s = jump_diagonal<1, 1>(cx, cy); break;
+          case 5: s = jump_diagonal<-1, 1>(cx, cy); break;
+          case 6: s = jump_diagonal<-1, -1>(cx, cy); break;
+          default: s = jump_diagonal<1, -1>(cx, cy); break;
         }
-    } else {
-      go(0, dy);
-      for (int s : {-1, 1})
-        if (b.blocked(x + s, y - dy) && !b.blocked(x + s, y)) {
-          go(s, 0);
-          go(s, dy);
-        }
+        if (s.steps == 0) return;
+        k += s.steps;
+        cx += s.steps * dx;
+        cy += s.steps * dy;
+        const double gk = g + kSqrt2 * k;
+        if (s.h > 0) push(cy * w + cx + s.h * dx, cx + s.h * dx, cy, gk + s.h, e.index, static_cast<std::uint32_t>(code(dx, 0)));
+        if (s.v > 0) push((cy + s.v * dy) * w + cx, cx, cy + s.v * dy, gk + s.v, e.index, static_cast<std::uint32_t>(code(0, dy)));
+      }
+    };
+    for (int i = 0; i < count; ++i) {
+      const int c = succ[i], dx = kDx[c], dy = kDy[c];
+      if (dx != 0 && dy != 0) {
+        if (plus_)
+          scan_plus(dx, dy);
+        else
+          scan_online(dx, dy);
+        continue;
+      }
+      const int steps = plus_ ? table(x, y, c) : jump_straight(x, y, dx, dy);
+      if (steps <= 0) continue;
+      push(e.index + steps * (dy * w + dx), x + steps * dx, y + steps * dy, g + steps, e.index,
+           static_cast<std::uint32_t>(c));
     }
   }
   return done(PlanStatus::no_path);

@@ -20,42 +20,52 @@
 // reached diagonally has the natural successors of its two components and
 // the diagonal, and no forced ones (both cells beside the move are free).
 // A straight jump stops at the first cell with a forced neighbour (a jump
-// point), at the goal, or before a wall (no successor); a diagonal jump
-// stops at a cell from which one of its two straight jumps finds a jump
-// point or the goal.
+// point) or before a wall (no successor); a diagonal jump stops at a cell
+// from which one of its two straight jumps finds a jump point.
+//
+// The goal (as in Warthog's JPS): when the goal's direction from an
+// expanded node (the diagonal of its octant when it is on no line) is one
+// of the node's successor directions and the taut path to it, diagonally
+// first and then straight, is free, the goal is the node's one successor:
+// it costs g + h, the least of any path through the node. Jumps ignore the
+// goal: a jump that would pass it follows that same path from some
+// expanded node.
 //
 // Block-based jumps: layer 0 is packed into four bit grids, one per
 // straight direction (as is, mirrored, transposed, transposed and mirrored),
-// so every straight jump is an eastward scan of three 64-bit rows: with B, U
-// and D the blocked bits of the row and the rows above and below from
-// column c on (bit j = column c + j), the forced cells are
-// (U << 1) & ~U | (D << 1) & ~D and the first wall is the lowest bit of B
-// above bit 0; 63 columns are decided per step by a count of trailing
-// zeros. A blocked border (one word left and right, one row above and
-// below) removes every bounds check.
+// so every straight jump is an eastward scan of three rows: with B, U and D
+// the blocked bits of the row and the rows above and below, the forced
+// cells are (U << 1) & ~U | (D << 1) & ~D and the first wall is the lowest
+// bit of B after the start. Each step is an unaligned 64-bit load from the
+// byte holding the start (then 7 bytes on), so it decides at least 56
+// columns by a count of trailing zeros with every column's predecessor in
+// the same word. A blocked border (one word left and right, one row above
+// and below) removes every bounds check. The diagonal jump follows the
+// rows and columns of all four grids down the diagonal by pointer steps.
 //
 // JPS+: for each cell and each of the 8 directions, the signed distance to
 // the next jump point (> 0) or to the last free cell before a wall (<= 0,
 // its negation). A diagonal entry counts cells up to one whose straight
-// component entries are positive. At query time the goal becomes a
-// successor when it lies in the line ahead within the distance, and, for a
-// diagonal with the goal in its quadrant at m = min(|dx|, |dy|) diagonal
-// steps within the distance, the cell m steps along (a "target" jump point)
-// is the successor. The tables (16 bytes per cell) are built by prepare()
-// or by the first solve() on a new layer 0 (revision of the RiskMap), so a
-// map that changes every tick pays for them every tick.
+// component entries are positive. The goal is found as above, the
+// diagonal part of its path read from the tables (a free run is an entry's
+// distance). The tables (16 bytes per cell) are built by prepare() or by
+// the first solve() on a new layer 0 (revision of the RiskMap), so a map
+// that changes every tick pays for them every tick.
 //
 // Intercardinal pruning (ibid. §5, Warthog's jps2 and jps2+), in both: a
 // diagonal jump point is not put on the open list; the straight jump points
-// (and the goal) found from it are generated at once, as successors of the
-// node being expanded at their octile distance (their path runs diagonally
-// first, then straight), and the diagonal scan goes on from it.
+// found from it are generated at once, as successors of the node being
+// expanded at their octile distance (their path runs diagonally first,
+// then straight), and the diagonal scan goes on from it.
 //
-// Search: A* over jump points, octile heuristic, a binary heap ordered by
-// (f, larger g, index), lazy deletion; per-cell g, parent and a generation
-// stamp (16 bytes per cell), reused between calls. The path lists every
-// cell between jump points (diagonally first, then straight), tick t0 + k
-// at step k. Expansions count jump points taken from the open list.
+// Search: A* over jump points, octile heuristic, a binary heap of 16-byte
+// entries ordered by (f, larger g to float precision, index), lazy
+// deletion (a node's entries differ only in g, so its best pops first and
+// later ones find it closed); per-cell g, parent and a generation stamp (16
+// bytes per cell), sized by prepare() or the first solve() and reused
+// between calls. The path lists every cell between jump points (diagonally
+// first, then straight), tick t0 + k at step k. Expansions count jump
+// points taken from the open list.
 #pragma once
 
 #include <cstdint>
@@ -74,7 +84,8 @@ class Jps final : public Planner {
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
   void clear() override;
-  /// Packs layer 0 (and builds the JPS+ tables) now, so that solve() does not.
+  /// Packs layer 0, builds the JPS+ tables and sizes the node array now, so
+  /// that solve() does not.
   void prepare(const RiskMap& risk) override;
 
  private:
@@ -108,20 +119,32 @@ class Jps final : public Planner {
     std::uint32_t stamp;  // generation << 4 | direction code of the move in << 1 | closed
     std::int32_t parent;
   };
-  struct Open {
-    double f, g;
+  struct Open {  // 16 bytes
+    double f;
+    float g;  // for the order among equal f only
     std::int32_t index;
   };
 
   void pack(const RiskMap& risk);  // the four bit grids from layer 0, when its revision changed
   void build_tables();
-  /// Eastward jump in bit grid b from column x of row y; goal_x > x is the
-  /// goal's column when it is on that row ahead, else a large number.
-  /// Returns the jump point's (or goal's) column, or -1.
-  static int jump_east(const Bits& b, int x, int y, int goal_x);
-  /// Steps to the jump point (or goal) from (x, y) in direction (dx, dy); 0: none.
-  int jump_straight(int x, int y, int dx, int dy, int gx, int gy) const;
-  int jump_diagonal(int x, int y, int dx, int dy, int gx, int gy) const;
+  void size_nodes();  // one node per cell of the packed grid
+  /// A stop of a diagonal jump: `steps` diagonal steps on (0: a wall came
+  /// first), the straight jump points found there `h` and `v` steps away
+  /// along the horizontal and vertical components (0: none).
+  struct DiagonalStop {
+    int steps, h, v;
+  };
+  /// The diagonal jump from (x, y) in direction (DX, DY): to the first cell
+  /// whose straight jumps find a jump point.
+  template <int DX, int DY>
+  DiagonalStop jump_diagonal(int x, int y) const;
+  /// Steps from (x, y) to the straight jump point in direction (dx, dy); 0: none.
+  int jump_straight(int x, int y, int dx, int dy) const;
+  /// Whether the taut path from (x, y) to (gx, gy), diagonally first and
+  /// then straight, is free (no diagonal move between blocked cells).
+  bool clear_ray(int x, int y, int gx, int gy) const;
+  /// Whether the cells from (x, y) to (gx, gy) on one row or column are free.
+  bool clear_line(int x, int y, int gx, int gy) const;
   PlanStatus search(const PlanRequest& req, const Termination& limit, const Stopwatch& clock,
                     PlanResult& out);
 
