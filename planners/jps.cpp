@@ -28,14 +28,54 @@ inline double octile(int dx, int dy) {
   return (hi - lo) + kSqrt2 * lo;
 }
 
-struct Later {  // heap order: smaller f, then larger g (to float precision), then smaller index first
-  template <class E>
-  bool operator()(const E& a, const E& b) const {
-    if (a.f != b.f) return a.f > b.f;
-    if (a.g != b.g) return a.g < b.g;
-    return a.index > b.index;
+// a before b in the open list: smaller f, then larger g (to float
+// precision), then smaller index.
+template <class E>
+inline bool before(const E& a, const E& b) {
+  if (a.f != b.f) return a.f < b.f;
+  if (a.g != b.g) return a.g > b.g;
+  return a.index < b.index;
+}
+
+// A 4-ary min-heap in a vector (half the levels of a binary heap, the four
+// children of a node in one or two cache lines).
+template <class E>
+void heap_push(std::vector<E>& h, const E& e) {
+  size_t i = h.size();
+  h.push_back(e);
+  E* const a = h.data();
+  while (i > 0) {
+    const size_t p = (i - 1) / 4;
+    if (!before(e, a[p])) break;
+    a[i] = a[p];
+    i = p;
   }
-};
+  a[i] = e;
+}
+
+template <class E>
+E heap_pop(std::vector<E>& h) {
+  E* const a = h.data();
+  const E top = a[0];
+  const E last = h.back();
+  h.pop_back();
+  const size_t n = h.size();
+  if (n == 0) return top;
+  size_t i = 0;
+  for (;;) {
+    const size_t c = 4 * i + 1;
+    if (c >= n) break;
+    size_t m = c;
+    const size_t end = std::min(c + 4, n);
+    for (size_t k = c + 1; k < end; ++k)
+      if (before(a[k], a[m])) m = k;
+    if (!before(a[m], last)) break;
+    a[i] = a[m];
+    i = m;
+  }
+  a[i] = last;
+  return top;
+}
 
 }  // namespace
 
@@ -327,8 +367,7 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     Node& nd = nodes[index];
     if ((nd.stamp >> 4) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
     nd = Node{g, gen << 4 | dir << 1, parent};
-    heap_.push_back({g + octile(gx - x, gy - y), static_cast<float>(g), index});
-    std::push_heap(heap_.begin(), heap_.end(), Later{});
+    heap_push(heap_, Open{g + octile(gx - x, gy - y), static_cast<float>(g), index});
     ++generated;
   };
   // JPS+: steps to the jump point straight ahead of (x, y) in direction
@@ -358,9 +397,7 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
   const long long max_exp = limit.max_expansions;
   const bool timed_limit = limit.max_time_ms > 0.0;
   while (!heap_.empty()) {
-    std::pop_heap(heap_.begin(), heap_.end(), Later{});
-    const Open e = heap_.back();
-    heap_.pop_back();
+    const Open e = heap_pop(heap_);
     Node& cur = nodes[e.index];
     // Stale: an index's entries differ only in g, so its least g comes first.
     if (cur.stamp & 1) continue;
