@@ -363,10 +363,12 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
     out.stats.generated = generated;
     return s;
   };
+  const std::int16_t* const dist = dist_.data();
   auto push = [&](int index, int x, int y, double g, int parent, std::uint32_t dir) {
     Node& nd = nodes[index];
     if ((nd.stamp >> 4) == gen && ((nd.stamp & 1) || g >= nd.g)) return;
     nd = Node{g, gen << 4 | dir << 1, parent};
+    if (plus_) __builtin_prefetch(dist + static_cast<size_t>(index) * 8);  // read when it is expanded
     heap_push(heap_, Open{g + octile(gx - x, gy - y), static_cast<float>(g), index});
     ++generated;
   };
