@@ -226,4 +226,72 @@ TEST(JpsAgreement, StartOnADynamicCell) {
   }
 }
 
+// The goal seen from an expanded node along a free taut path (diagonally,
+// then straight) is its one successor: on an open map the start sees every
+// goal, so one expansion suffices, and the path is that taut path.
+TEST(JpsKnownAnswers, AnOpenMapTakesOneExpansion) {
+  Grid g(300, 140, Connectivity::eight);
+  RiskMap risk;
+  risk.reset(g, 1);
+  const Cell start{150, 70};
+  for (bool pre : {false, true}) {
+    Jps jps(pre);
+    PlanResult r;
+    for (const Cell goal : {Cell{299, 70}, Cell{0, 70}, Cell{150, 0}, Cell{150, 139}, Cell{299, 139},
+                            Cell{3, 1}, Cell{281, 7}, Cell{10, 133}}) {
+      jps.solve({start, goal, 0}, risk, {}, r);
+      ASSERT_EQ(r.status, PlanStatus::found) << pre << " " << goal.x << "," << goal.y;
+      const int dx = std::abs(goal.x - start.x), dy = std::abs(goal.y - start.y);
+      EXPECT_NEAR(r.cost, std::abs(dx - dy) + kSqrt2 * std::min(dx, dy), 1e-9);
+      EXPECT_EQ(r.stats.expansions, 1);
+      ASSERT_EQ(r.path.size(), static_cast<size_t>(std::max(dx, dy)) + 1);
+      // Diagonally first: after min(dx, dy) steps the path is on the goal's row or column.
+      const Cell turn = r.path[static_cast<size_t>(std::min(dx, dy))].cell;
+      EXPECT_TRUE(turn.x == goal.x || turn.y == goal.y) << turn.x << "," << turn.y;
+    }
+  }
+}
+
+// Straight jumps read 64-bit blocks from the byte holding the start: a jump
+// point (a forced neighbour) or a wall at every column across the first
+// blocks' ends, from starts at every bit offset, in all four directions
+// (the grid transposed), equal to A*.
+TEST(JpsAgreement, JumpPointsAcrossBlockEnds) {
+  AStar astar;
+  Jps jps(false), plus(true);
+  PlanResult a, j, p;
+  long long found = 0;
+  for (bool transposed : {false, true})
+    for (int o = 40; o < 140; o += 3)
+      for (int start = 0; start < 8; ++start) {
+        // A corridor along row 2 of a 200 x 5 map (or column 2 of its
+        // transpose), rows 1 and 3 blocked but for one cell at column o
+        // (a forced neighbour there) and a wall at column o + 20 (o + 27).
+        const int len = 200;
+        Grid g(transposed ? 5 : len, transposed ? len : 5, Connectivity::eight);
+        auto at = [&](int along, int across) { return transposed ? Cell{across, along} : Cell{along, across}; };
+        for (int c = 0; c < len; ++c)
+          for (int r : {0, 1, 3, 4}) g.set_blocked(at(c, r), true);
+        g.set_blocked(at(o, 1), false);
+        g.set_blocked(at(o, 0), false);
+        g.set_blocked(at(o + 20 + (start % 2) * 7, 2), true);
+        RiskMap risk;
+        risk.reset(g, 1);
+        plus.prepare(risk);
+        for (const auto& [s, t] : {std::pair{at(start, 2), at(o, 0)}, std::pair{at(len - 1 - start, 2), at(o, 0)},
+                                   std::pair{at(o, 0), at(start, 2)}, std::pair{at(start, 2), at(len - 1, 2)}}) {
+          astar.solve({s, t, 0}, risk, {}, a);
+          jps.solve({s, t, 0}, risk, {}, j);
+          plus.solve({s, t, 0}, risk, {}, p);
+          ASSERT_EQ(j.status, a.status) << transposed << " " << o << " " << start;
+          ASSERT_EQ(p.status, a.status) << transposed << " " << o << " " << start;
+          if (a.status != PlanStatus::found) continue;
+          ++found;
+          EXPECT_NEAR(j.cost, a.cost, 1e-9) << transposed << " " << o << " " << start;
+          EXPECT_NEAR(p.cost, a.cost, 1e-9) << transposed << " " << o << " " << start;
+        }
+      }
+  EXPECT_GT(found, 500);
+}
+
 }  // namespace
