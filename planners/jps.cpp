@@ -4,7 +4,12 @@
 #include <bit>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <utility>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace foresight::planners {
 
@@ -93,7 +98,8 @@ void Jps::clear() {
   for (auto& b : bits_) b = Bits{};
   tables_ok_ = false;
   dist_.clear();
-  nodes_.clear();
+  nodes_.reset();
+  node_count_ = 0;
   heap_.clear();
   generation_ = 0;
 }
@@ -130,13 +136,33 @@ void Jps::prepare(const RiskMap& risk) {
   if (risk.grid().connectivity() != Connectivity::eight) return;
   pack(risk);
   if (plus_ && !tables_ok_) build_tables();
-  size_nodes();
 }
+
+void Jps::FreeNodes::operator()(Node* p) const { std::free(p); }
 
 void Jps::size_nodes() {
   const size_t n = static_cast<size_t>(width_) * static_cast<size_t>(height_);
-  if (nodes_.size() == n) return;
-  nodes_.assign(n, Node{0.0, 0, -1});
+  if (node_count_ == n) return;
+  nodes_.reset();
+  node_count_ = 0;
+  if (n == 0) return;
+  // Stamp 0 is no generation: zeroed memory is a fresh node array.
+  constexpr size_t kHuge = size_t{2} << 20;
+  const size_t need = n * sizeof(Node);
+  void* p = nullptr;
+  if (need >= kHuge / 4) {  // from 512 KB: one 2 MB page for it
+    const size_t bytes = (need + kHuge - 1) / kHuge * kHuge;
+    p = std::aligned_alloc(kHuge, bytes);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (p != nullptr) madvise(p, bytes, MADV_HUGEPAGE);  // advice only: else 4 KB pages
+#endif
+    if (p != nullptr) std::memset(p, 0, need);
+  } else {
+    p = std::calloc(n, sizeof(Node));
+  }
+  if (p == nullptr) throw std::bad_alloc();
+  nodes_.reset(static_cast<Node*>(p));
+  node_count_ = n;
   generation_ = 0;
 }
 
@@ -349,11 +375,11 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
   const int w = width_;
   size_nodes();
   if (++generation_ >= kMaxGeneration) {
-    for (auto& nd : nodes_) nd.stamp = 0;
+    for (size_t i = 0; i < node_count_; ++i) nodes_[i].stamp = 0;
     generation_ = 1;
   }
   const std::uint32_t gen = generation_;
-  Node* const nodes = nodes_.data();
+  Node* const nodes = nodes_.get();
   heap_.clear();
   const int gx = req.goal.x, gy = req.goal.y;
   const int start = req.start.y * w + req.start.x, goal = gy * w + gx;

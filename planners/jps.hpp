@@ -58,17 +58,21 @@
 // expanded at their octile distance (their path runs diagonally first,
 // then straight), and the diagonal scan goes on from it.
 //
-// Search: A* over jump points, octile heuristic, a binary heap of 16-byte
+// Search: A* over jump points, octile heuristic, a 4-ary heap of 16-byte
 // entries ordered by (f, larger g to float precision, index), lazy
 // deletion (a node's entries differ only in g, so its best pops first and
-// later ones find it closed); per-cell g, parent and a generation stamp (16
-// bytes per cell), sized by prepare() or the first solve() and reused
-// between calls. The path lists every cell between jump points (diagonally
-// first, then straight), tick t0 + k at step k. Expansions count jump
-// points taken from the open list.
+// later ones find it closed); per cell g, parent and a generation stamp
+// (16 bytes), allocated by the first solve() on a grid of a new size and
+// reused between calls. From 512 KB the array lies on 2 MB pages where
+// Linux gives them (madvise): its first touch then takes 2 page faults on
+// a 512 x 512 map instead of 1024 (9 ms on the VM of docs/performance.md).
+// The path lists every cell between jump points (diagonally first, then
+// straight), tick t0 + k at step k. Expansions count jump points taken
+// from the open list.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "planners/astar.hpp"
@@ -84,8 +88,7 @@ class Jps final : public Planner {
   void solve(const PlanRequest& request, const RiskMap& risk, const Termination& limit,
              PlanResult& out) override;
   void clear() override;
-  /// Packs layer 0, builds the JPS+ tables and sizes the node array now, so
-  /// that solve() does not.
+  /// Packs layer 0 (and builds the JPS+ tables) now, so that solve() does not.
   void prepare(const RiskMap& risk) override;
 
  private:
@@ -127,7 +130,7 @@ class Jps final : public Planner {
 
   void pack(const RiskMap& risk);  // the four bit grids from layer 0, when its revision changed
   void build_tables();
-  void size_nodes();  // one node per cell of the packed grid
+  void size_nodes();  // one node per cell of the packed grid, all unseen when new
   /// A stop of a diagonal jump: `steps` diagonal steps on (0: a wall came
   /// first), the straight jump points found there `h` and `v` steps away
   /// along the horizontal and vertical components (0: none).
@@ -155,7 +158,13 @@ class Jps final : public Planner {
   Bits bits_[4];  // east: as is; west: mirrored; south: transposed; north: transposed, mirrored
   bool tables_ok_ = false;
   std::vector<std::int16_t> dist_;  // JPS+: 8 entries per cell (direction codes of moves::kDx)
-  std::vector<Node> nodes_;
+  // One node per cell, in memory on huge pages where the system has them
+  // (Linux, madvise): one fault per 2 MB instead of per 4 KB page.
+  struct FreeNodes {
+    void operator()(Node* p) const;
+  };
+  std::unique_ptr<Node[], FreeNodes> nodes_;
+  size_t node_count_ = 0;
   std::vector<Open> heap_;
   std::uint32_t generation_ = 0;
   std::vector<int> corners_;  // path reconstruction scratch
