@@ -251,7 +251,7 @@ Jps::DiagonalStop Jps::jump_diagonal(int x, int y) const {
   int vy = DY > 0 ? y : height_ - 1 - y;
   for (int steps = 1;; ++steps) {
     const std::uint64_t* const next = row + down;
-    if (Bits::bit(row, x + DX) | Bits::bit(next, x) | Bits::bit(next, x + DX)) return {0, 0, 0};
+    if (Bits::diagonal_blocked(row, next, x, DX)) return {0, 0, 0};
     row = next;
     x += DX;
     hrow += down;
@@ -271,7 +271,7 @@ bool Jps::clear_ray(int x, int y, int gx, int gy) const {
     const std::uint64_t* row = b.row(y);
     for (int m = std::min(std::abs(gx - x), std::abs(gy - y)); m > 0; --m) {
       const std::uint64_t* const next = row + down;
-      if (Bits::bit(row, x + dx) | Bits::bit(next, x) | Bits::bit(next, x + dx)) return false;
+      if (Bits::diagonal_blocked(row, next, x, dx)) return false;
       row = next;
       x += dx;
       y += dy;
@@ -401,7 +401,7 @@ PlanStatus Jps::search(const PlanRequest& req, const Termination& limit, const S
   // JPS+: steps to the jump point straight ahead of (x, y) in direction
   // code c, 0 when there is none.
   auto table = [&](int x, int y, int c) -> int {
-    return dist_[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
+    return dist[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 8 +
                  static_cast<size_t>(c)];
   };
   // JPS+: clear_ray() with the diagonal part from the tables (a free

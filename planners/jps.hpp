@@ -116,6 +116,12 @@ class Jps final : public Planner {
       return static_cast<unsigned>(r[b >> 6] >> (b & 63)) & 1u;
     }
     bool blocked(int x, int y) const { return bit(row(y), x) != 0; }
+    /// Whether the diagonal move from column x of row r to column x + dx of
+    /// row next is barred: its target or either orthogonal neighbour
+    /// blocked (tested without branches).
+    static bool diagonal_blocked(const std::uint64_t* r, const std::uint64_t* next, int x, int dx) {
+      return (bit(r, x + dx) | bit(next, x) | bit(next, x + dx)) != 0;
+    }
   };
   struct Node {
     double g;
